@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.22)
+project(unihm_eval VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(UNIHM_NATIVE "Optimise for this machine's CPU (-march=native); OFF gives portable binaries" ON)
+option(UNIHM_BUILD_TESTS "Build the Catch2 tests" ON)
+option(UNIHM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(UNIHM_BUILD_PYTHON "Build the Python module unihm_eval" ON)
+
+if(UNIHM_NATIVE)
+  add_compile_options(-march=native)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(libzip REQUIRED)
+
+# Eigen must not thread its own products: its blocking depends on the thread count, which would
+# change the last bits of results. Our own OpenMP loops split work in thread-independent pieces.
+set(UNIHM_EIGEN_DEFS EIGEN_DONT_PARALLELIZE)
+
+# Floor 1: pure metric math.
+file(GLOB UNIHM_METRICS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/metrics/*.cpp)
+add_library(unihm_metrics STATIC ${UNIHM_METRICS_SRC})
+target_include_directories(unihm_metrics PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(unihm_metrics PUBLIC ${UNIHM_EIGEN_DEFS})
+target_link_libraries(unihm_metrics PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+
+# Floor 2: the evaluator core (data model, files, features, protocol) and reports.
+file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/evaluator/*.cpp ${PROJECT_SOURCE_DIR}/evaluator/synthetic/*.cpp
+  ${PROJECT_SOURCE_DIR}/reports/*.cpp)
+add_library(unihm_evaluator STATIC ${UNIHM_EVALUATOR_SRC})
+target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(unihm_evaluator PUBLIC unihm_metrics fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
+
+# Floor 4: the command-line face.
+file(GLOB UNIHM_CLI_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/evaluator/cli/*.cpp)
+add_executable(unihm-eval ${UNIHM_CLI_SRC})
+target_link_libraries(unihm-eval PRIVATE unihm_evaluator CLI11::CLI11)
+
+if(UNIHM_BUILD_PYTHON)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's python, the one that sees numpy")
+  find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 REQUIRED CONFIG)
+  file(GLOB UNIHM_BINDINGS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/*.cpp)
+  pybind11_add_module(unihm_eval ${UNIHM_BINDINGS_SRC})
+  target_link_libraries(unihm_eval PRIVATE unihm_evaluator)
+  set_target_properties(unihm_eval PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+endif()
+
+if(UNIHM_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  file(GLOB UNIHM_TEST_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/test_*.cpp)
+  add_executable(unihm_tests ${UNIHM_TEST_SRC})
+  target_link_libraries(unihm_tests PRIVATE unihm_evaluator Catch2::Catch2WithMain)
+  target_compile_definitions(unihm_tests PRIVATE
+    UNIHM_SHARED_TESTDATA="${PROJECT_SOURCE_DIR}/../shared/testdata")
+  catch_discover_tests(unihm_tests)
+endif()
+
+if(UNIHM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB UNIHM_BENCH_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.cpp)
+  add_executable(unihm_bench ${UNIHM_BENCH_SRC})
+  target_link_libraries(unihm_bench PRIVATE unihm_evaluator benchmark::benchmark_main)
+endif()

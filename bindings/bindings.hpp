@@ -1,0 +1,12 @@
+#pragma once
+// Each bind_*.cpp adds one room's names to the module; module.cpp calls them in floor order.
+#include <pybind11/pybind11.h>
+
+namespace unihm::bindings {
+
+void bind_metrics(pybind11::module_& m);   // bind_metrics.cpp
+void bind_io(pybind11::module_& m);        // bind_io.cpp
+void bind_features(pybind11::module_& m);  // bind_features.cpp
+void bind_protocol(pybind11::module_& m);  // bind_protocol.cpp
+
+}  // namespace unihm::bindings

@@ -1,0 +1,11 @@
+// The Python module unihm_eval: numpy in and out, the same names as the C++ core.
+#include "bindings/bindings.hpp"
+
+PYBIND11_MODULE(unihm_eval, m) {
+  m.doc() = "unihm-eval: human motion generation metrics with the community's definitions";
+  m.attr("__version__") = UNIHM_VERSION;
+  unihm::bindings::bind_metrics(m);
+  unihm::bindings::bind_io(m);
+  unihm::bindings::bind_features(m);
+  unihm::bindings::bind_protocol(m);
+}

@@ -1,0 +1,53 @@
+#pragma once
+// The motion set: the evaluator's data model and its .npz schema (DESIGN.md "Motion set file").
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "evaluator/npz.hpp"
+
+namespace unihm {
+
+constexpr int kNumJoints = 22;
+
+struct MotionSet {
+  std::int64_t num_motions = 0;  // N
+  std::int64_t max_frames = 0;   // T
+  float fps = 20.0f;
+  std::vector<float> joints;          // (N, T, 22, 3) global positions, metres, y-up
+  std::vector<std::int64_t> lengths;  // (N,), 1 <= lengths[i] <= T
+  // (N, K) captions, K >= 0 per set (K = 0: no texts). texts[i][k].
+  std::vector<std::vector<std::string>> texts;
+  // Optional (N,): which prompt a motion was generated for (multimodality groups); empty if absent.
+  std::vector<std::int64_t> group;
+  // Optional keys of the schema (root_trans, root_orient, body_pose, features, vertices,
+  // object_name, object_trans, object_rot, scene_name), validated and carried through untouched.
+  NpzArchive extras;
+  std::string source;  // the file it was loaded from ("" if built in memory)
+
+  // Frame f of motion i: 22 x 3 row-major.
+  const float* frame(std::int64_t i, std::int64_t f) const {
+    return joints.data() + ((i * max_frames + f) * kNumJoints) * 3;
+  }
+  float* frame(std::int64_t i, std::int64_t f) {
+    return joints.data() + ((i * max_frames + f) * kNumJoints) * 3;
+  }
+  std::vector<std::string> first_texts() const;  // texts[i][0] or "" per motion
+
+  // New set with motions `indices` (in that order), extras sliced along the first axis.
+  MotionSet subset(const std::vector<std::int64_t>& indices) const;
+};
+
+// Loads and validates: required keys present with the right dtype and shape, lengths in [1, T],
+// joints finite within each motion's length, optional keys consistent with N and T.
+// Every problem is an InputError naming the file, the key and the sample index.
+MotionSet load_motion_set(const std::string& path);
+// Validates the same way (file label = path) before writing; writes atomically.
+void save_motion_set(const std::string& path, const MotionSet& set);
+// The validation alone, for sets built in memory; `label` stands for the file name in errors.
+void validate_motion_set(const MotionSet& set, const std::string& label);
+
+}  // namespace unihm
