@@ -1,6 +1,100 @@
-// Placeholder until this room's bindings land.
+// Python face of the replication protocol and the embedded benchmark.
+#include <pybind11/stl.h>
+
 #include "bindings/bindings.hpp"
+#include "bindings/motion_set_convert.hpp"
+#include "evaluator/motion_set.hpp"
+#include "evaluator/protocol.hpp"
+#include "evaluator/results_json.hpp"
+#include "evaluator/synthetic/benchmark.hpp"
+
+namespace py = pybind11;
 
 namespace unihm::bindings {
-void bind_protocol(pybind11::module_& m) {}
+
+namespace {
+// A motion set given as a path (str or os.PathLike) or as a dict of arrays.
+MotionSet as_motion_set(const py::handle& value, const std::string& label) {
+  if (py::isinstance<py::dict>(value)) return motion_set_from_dict(value.cast<py::dict>(), label);
+  const std::string path = py::str(py::module_::import("os").attr("fspath")(value));
+  py::gil_scoped_release release;
+  return load_motion_set(path);
+}
+
+std::string label_of(const py::handle& value, const std::string& fallback) {
+  if (py::isinstance<py::dict>(value)) return fallback;
+  return py::str(py::module_::import("os").attr("fspath")(value));
+}
+
+py::object score(const py::handle& ground_truth, const py::list& generated, py::object labels,
+                 py::object multimodality, const std::string& features, int replications, std::uint32_t seed,
+                 int batch_size, int diversity_times, int multimodality_times, bool random_crops,
+                 const std::string& dataset, const std::string& commit) {
+  const MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
+  std::vector<MotionSet> gens, mms(generated.size());
+  RunLabels run{dataset, commit, label_of(ground_truth, "<dict>"), {}, {}};
+  std::vector<ModelInput> models;
+  for (std::size_t i = 0; i < generated.size(); ++i) {
+    gens.push_back(as_motion_set(generated[i], "<generated " + std::to_string(i) + ">"));
+    run.model_files.push_back(label_of(generated[i], "<dict>"));
+  }
+  py::list mm_list = multimodality.is_none() ? py::list() : py::list(multimodality);
+  for (std::size_t i = 0; i < gens.size(); ++i) {
+    const bool has_mm = i < mm_list.size() && !mm_list[i].is_none();
+    if (has_mm) mms[i] = as_motion_set(mm_list[i], "<multimodality " + std::to_string(i) + ">");
+    run.mm_files.push_back(has_mm ? label_of(mm_list[i], "<dict>") : "");
+    const std::string label =
+        labels.is_none() ? "model " + std::to_string(i) : py::list(labels)[i].cast<std::string>();
+    models.push_back({label, &gens[i], has_mm ? &mms[i] : nullptr});
+  }
+  ProtocolSettings s;
+  s.replications = replications;
+  s.seed = seed;
+  s.batch_size = batch_size;
+  s.diversity_times = diversity_times;
+  s.multimodality_times = multimodality_times;
+  s.random_crops = random_crops;
+  std::string text;
+  {
+    py::gil_scoped_release release;
+    auto extractor = make_feature_extractor(features);
+    text = results_to_json(run_protocol(gt, models, *extractor, s), run).dump();
+  }
+  return py::module_::import("json").attr("loads")(text);
+}
+
+py::dict synthetic_benchmark(std::int64_t train_motions, std::int64_t test_motions, std::uint64_t seed) {
+  SyntheticOptions o;
+  o.train_motions = train_motions;
+  o.test_motions = test_motions;
+  o.seed = seed;
+  SyntheticBenchmark b;
+  {
+    py::gil_scoped_release release;
+    b = make_synthetic_benchmark(o);
+  }
+  py::dict out;
+  out["train"] = motion_set_to_dict(std::move(b.train));
+  out["test"] = motion_set_to_dict(std::move(b.test));
+  out["train_family"] = b.train_family;
+  out["test_family"] = b.test_family;
+  return out;
+}
+}  // namespace
+
+void bind_protocol(py::module_& m) {
+  m.def("score", &score, py::arg("ground_truth"), py::arg("generated"), py::arg("labels") = py::none(),
+        py::arg("multimodality") = py::none(), py::arg("features") = "kinetic", py::arg("replications") = 20,
+        py::arg("seed") = 0, py::arg("batch_size") = 32, py::arg("diversity_times") = 300,
+        py::arg("multimodality_times") = 10, py::arg("random_crops") = true, py::arg("dataset") = "",
+        py::arg("commit") = "",
+        R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
+(the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
+load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets
+with a 'group' key.)doc");
+  m.def("make_synthetic_benchmark", &synthetic_benchmark, py::arg("train_motions") = 2048,
+        py::arg("test_motions") = 1024, py::arg("seed") = 2024,
+        "The embedded synthetic benchmark: dict(train=..., test=..., train_family=[...], test_family=[...]).");
+}
+
 }  // namespace unihm::bindings

@@ -14,13 +14,14 @@ namespace unihm {
 constexpr int kNumJoints = 22;
 
 struct MotionSet {
-  std::int64_t num_motions = 0;  // N
-  std::int64_t max_frames = 0;   // T
-  float fps = 20.0f;
+  std::int64_t num_motions = 0;       // N
+  std::int64_t max_frames = 0;        // T
+  double fps = 20.0;                  // stored as a float64 scalar, as np.savez(fps=20.0) writes it
   std::vector<float> joints;          // (N, T, 22, 3) global positions, metres, y-up
   std::vector<std::int64_t> lengths;  // (N,), 1 <= lengths[i] <= T
   // (N, K) captions, K >= 0 per set (K = 0: no texts). texts[i][k].
   std::vector<std::vector<std::string>> texts;
+  bool texts_flat = false;  // texts were (N,) rather than (N, 1): written back as (N,)
   // Optional (N,): which prompt a motion was generated for (multimodality groups); empty if absent.
   std::vector<std::int64_t> group;
   // Optional keys of the schema (root_trans, root_orient, body_pose, features, vertices,
@@ -45,7 +46,15 @@ struct MotionSet {
 // joints finite within each motion's length, optional keys consistent with N and T.
 // Every problem is an InputError naming the file, the key and the sample index.
 MotionSet load_motion_set(const std::string& path);
-// Validates the same way (file label = path) before writing; writes atomically.
+// The schema check and conversion alone, for arrays that come from elsewhere (Python dicts):
+// `label` stands for the file name in errors.
+MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& label);
+// The arrays save_motion_set writes: joints <f4, lengths <i8, fps <f8 0-d, texts, group <i8, extras.
+NpzArchive motion_set_to_archive(const MotionSet& set);
+// Every key the schema knows, required ones first.
+const std::vector<std::string>& motion_set_keys();
+
+// Validates the same way (file label = path) before writing; writes atomically (deflated).
 void save_motion_set(const std::string& path, const MotionSet& set);
 // The validation alone, for sets built in memory; `label` stands for the file name in errors.
 void validate_motion_set(const MotionSet& set, const std::string& label);

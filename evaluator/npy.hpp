@@ -15,11 +15,17 @@ struct NpyArray {
   int unicode_chars = 0;           // n of '<Un' (UTF-32 code units per element)
   std::vector<std::uint8_t> data;  // raw little-endian bytes, C order
 
-  std::int64_t size() const;      // number of elements (1 for a 0-d array)
+  std::int64_t size() const;  // number of elements (1 for a 0-d array)
   std::size_t item_bytes() const;
   std::string dtype_name() const;  // numpy's descr, e.g. "<f4", "<U12"
 
-  // Typed copies; numeric ones convert from any numeric dtype (bool -> 0/1). Unicode -> UTF-8.
+  bool is_numeric() const { return dtype != DType::unicode; }
+  bool is_integer() const { return dtype == DType::int32 || dtype == DType::int64; }
+  bool is_floating() const { return dtype == DType::float32 || dtype == DType::float64; }
+
+  // Typed copies; numeric ones convert from any numeric dtype (bool -> 0/1). Unicode -> UTF-8
+  // (trailing NULs stripped). The wrong kind (a number from text, text from numbers) throws
+  // std::invalid_argument.
   std::vector<float> to_float32() const;
   std::vector<double> to_float64() const;
   std::vector<std::int64_t> to_int64() const;
@@ -30,6 +36,7 @@ struct NpyArray {
   static NpyArray from_int32(std::vector<std::int64_t> shape, const std::int32_t* values);
   static NpyArray from_int64(std::vector<std::int64_t> shape, const std::int64_t* values);
   static NpyArray from_bool(std::vector<std::int64_t> shape, const bool* values);
+  // '<Un' with n the longest string in code points (at least 1, as numpy). Invalid UTF-8 -> U+FFFD.
   static NpyArray from_strings(std::vector<std::int64_t> shape, const std::vector<std::string>& utf8);
 };
 
@@ -41,5 +48,12 @@ std::vector<std::uint8_t> serialize_npy(const NpyArray& array);  // format versi
 NpyArray load_npy(const std::string& path);
 // Writes to a temporary file beside `path` and renames it: a failure leaves nothing half-written.
 void save_npy(const std::string& path, const NpyArray& array);
+
+namespace detail {
+// A fresh temporary path in the folder of `path`, for write-then-rename.
+std::string temp_path_beside(const std::string& path);
+// Renames `temp` onto `path`; on failure removes `temp` and throws an InputError naming `path`.
+void commit_temp(const std::string& temp, const std::string& path);
+}  // namespace detail
 
 }  // namespace unihm

@@ -1,2 +1,43 @@
-// Placeholder entry point until the verbs land.
-int main() { return 0; }
+// unihm-eval: the command-line face. Exit codes: 0 success, 1 a check failed, 2 bad input.
+#include <fmt/format.h>
+
+#include <cstdio>
+
+#include "evaluator/cli/commands.hpp"
+#include "evaluator/input_error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "unihm-eval: scores human motion generators with the community's metrics (FID, R-precision, "
+      "matching score, diversity, multimodality) and 95% confidence intervals.\n"
+      "Start with `unihm-eval demo`, then `unihm-eval score --help`."};
+  app.set_version_flag("--version", std::string("unihm-eval ") + UNIHM_VERSION);
+  app.require_subcommand(1);
+  unihm::cli::Action action;
+  unihm::cli::add_score_command(app, action);
+  unihm::cli::add_demo_command(app, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  try {
+    return action();
+  } catch (const unihm::InputError& e) {
+    fmt::print(stderr, "unihm-eval: error: {}\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "unihm-eval: error: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "unihm-eval: internal error: {}\n", e.what());
+    return 3;
+  }
+}

@@ -1,0 +1,29 @@
+#pragma once
+// MotionSet <-> Python dict of numpy arrays, keyed by the motion set schema keys (DESIGN.md
+// "Motion set file"): joints (N,T,22,3) float32, lengths (N,) int64, fps float, texts unicode
+// (N,K) or (N,) (absent without texts), group (N,) int64 (absent when unset), and the optional
+// schema keys (root_trans, features, object_name, ...) as numpy arrays of their stored dtype.
+// Call with the GIL held.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <string>
+
+#include "evaluator/motion_set.hpp"
+
+namespace unihm::bindings {
+
+pybind11::dict motion_set_to_dict(const unihm::MotionSet& set);
+// Moves the big arrays into numpy without copying.
+pybind11::dict motion_set_to_dict(unihm::MotionSet&& set);
+
+// Converts each value with numpy.asarray (lists, scalars and arrays of any byte order or strides
+// are fine; None values are skipped) and validates exactly as load_motion_set does. Errors are
+// unihm::InputError naming `label` (a file name or e.g. "<python>"), the key and the sample.
+unihm::MotionSet motion_set_from_dict(const pybind11::dict& arrays, const std::string& label);
+
+// One numpy array <-> NpyArray (C order, little-endian copy). `label`/`key` name errors.
+pybind11::array npy_to_numpy(unihm::NpyArray&& array);
+unihm::NpyArray numpy_to_npy(const pybind11::handle& value, const std::string& label, const std::string& key);
+
+}  // namespace unihm::bindings

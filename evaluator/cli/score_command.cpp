@@ -1,0 +1,88 @@
+// `unihm-eval score`: motion sets in, the replication protocol, results JSON out.
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "evaluator/cli/commands.hpp"
+#include "evaluator/cli/progress.hpp"
+#include "evaluator/cli/report_output.hpp"
+#include "evaluator/input_error.hpp"
+#include "evaluator/motion_set.hpp"
+
+namespace unihm::cli {
+
+namespace {
+struct ScoreOptions {
+  std::string gt, features = "kinetic", out, dataset, commit;
+  std::vector<std::string> gen, labels, mm;
+  ProtocolSettings protocol;
+  bool no_crops = false, quiet = false;
+  int decimals = 3;
+};
+
+int run_score(const ScoreOptions& o) {
+  if (!o.labels.empty() && o.labels.size() != o.gen.size())
+    throw InputError("", "--label", fmt::format("{} labels for {} --gen files", o.labels.size(), o.gen.size()));
+  if (o.mm.size() > o.gen.size())
+    throw InputError("", "--mm", fmt::format("{} --mm files for {} --gen files", o.mm.size(), o.gen.size()));
+  auto extractor = make_feature_extractor(o.features);
+  const MotionSet gt = load_motion_set(o.gt);
+  std::vector<MotionSet> gens, mms;
+  gens.reserve(o.gen.size());
+  mms.reserve(o.mm.size());
+  for (const auto& path : o.gen) gens.push_back(load_motion_set(path));
+  for (const auto& path : o.mm) mms.push_back(load_motion_set(path));
+
+  std::vector<ModelInput> models;
+  RunLabels labels{o.dataset, o.commit, o.gt, o.gen, o.mm};
+  for (std::size_t i = 0; i < gens.size(); ++i) {
+    const std::string label = o.labels.empty() ? std::filesystem::path(o.gen[i]).stem().string() : o.labels[i];
+    models.push_back({label, &gens[i], i < mms.size() ? &mms[i] : nullptr});
+  }
+  ProtocolSettings settings = o.protocol;
+  settings.random_crops = !o.no_crops;
+  ProgressBar bar(!o.quiet);
+  const ScoreReport report = run_protocol(gt, models, *extractor, settings,
+                                          [&](int d, int t, const std::string& w) { bar.update(d, t, w); });
+  bar.update(0, 0, "");
+  emit_report(report, labels, o.out, o.decimals);
+  return 0;
+}
+}  // namespace
+
+void add_score_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<ScoreOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "score",
+      "Score generated motion sets against ground truth with the 20-replication protocol.\n"
+      "Example:\n  unihm-eval score --gt gt.npz --gen mine.npz --features kinetic --out results.json\n"
+      "Motion sets are .npz files (README: 'Motion set files'). Each replication draws new random crops\n"
+      "for every set, embeds them, and scores FID against a fresh ground-truth pass; diversity and\n"
+      "multimodality pairs follow numpy's legacy stream seeded once with --seed.");
+  cmd->add_option("--gt", o->gt, "ground-truth motion set (.npz)")->required();
+  cmd->add_option("--gen", o->gen, "generated motion set(s) (.npz), one table row each")->required();
+  cmd->add_option("--label", o->labels, "row label per --gen file (default: the file name)");
+  cmd->add_option("--mm", o->mm,
+                  "multimodality set per --gen file, in the same order: repeated generations with a 'group' key "
+                  "naming the prompt of each motion");
+  cmd->add_option("--features", o->features,
+                  "embedding: 'kinetic' or 'geometric' (weight-free features, README documents each dimension)")
+      ->capture_default_str();
+  cmd->add_option("--replications", o->protocol.replications, "protocol replications")->capture_default_str();
+  cmd->add_option("--seed", o->protocol.seed, "seed of every random stream (crops, captions, pairs)")
+      ->capture_default_str();
+  cmd->add_option("--batch-size", o->protocol.batch_size, "R-precision batch size (part of the metric)")
+      ->capture_default_str();
+  cmd->add_option("--diversity-times", o->protocol.diversity_times, "diversity pairs")->capture_default_str();
+  cmd->add_option("--mm-times", o->protocol.multimodality_times, "multimodality pairs per prompt")
+      ->capture_default_str();
+  cmd->add_flag("--no-crops", o->no_crops, "embed whole motions instead of the protocol's random crops");
+  cmd->add_option("--dataset", o->dataset, "dataset label for the results file");
+  cmd->add_option("--commit", o->commit, "git commit of the scored model, recorded in the results");
+  cmd->add_option("--out", o->out, "results JSON to write (written only when scoring succeeds)");
+  cmd->add_option("--decimals", o->decimals, "decimals in the terminal table")->capture_default_str();
+  cmd->add_flag("--quiet", o->quiet, "no progress bar");
+  cmd->callback([o, &action] { action = [o] { return run_score(*o); }; });
+}
+
+}  // namespace unihm::cli

@@ -1,0 +1,58 @@
+#include "evaluator/feature_extractor.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "evaluator/input_error.hpp"
+
+namespace unihm {
+
+RowMatrixF FeatureExtractor::embed_texts(const std::vector<std::string>&) const {
+  throw std::logic_error(name() + " does not embed text");
+}
+
+std::vector<Crop> full_length_crops(const MotionSet& set) {
+  std::vector<Crop> crops(static_cast<std::size_t>(set.num_motions));
+  for (std::int64_t i = 0; i < set.num_motions; ++i) crops[i] = {0, set.lengths[i]};
+  return crops;
+}
+
+RowMatrixF WeightFreeExtractor::raw_features(const MotionSet& set, const std::vector<Crop>& crops) const {
+  const std::int64_t n = static_cast<std::int64_t>(crops.size());
+  RowMatrixF out(n, embedding_dim());
+#pragma omp parallel for schedule(dynamic, 16)
+  for (std::int64_t i = 0; i < n; ++i) {
+    motion_features(kind_, set.frame(i, crops[i].start), static_cast<int>(crops[i].length), set.fps,
+                    out.row(i).data());
+  }
+  return out;
+}
+
+void WeightFreeExtractor::fit(const MotionSet& ground_truth) {
+  const RowMatrixF f = raw_features(ground_truth, full_length_crops(ground_truth));
+  const Eigen::MatrixXd fd = f.cast<double>();
+  const Eigen::RowVectorXd mean = fd.colwise().mean();
+  const Eigen::RowVectorXd var = (fd.rowwise() - mean).array().square().colwise().mean();
+  mean_ = mean.cast<float>();
+  // A constant dimension carries no information: leave it unscaled rather than divide by ~0.
+  inv_std_ = var.unaryExpr([](double v) { return v > 1e-12 ? 1.0 / std::sqrt(v) : 1.0; }).cast<float>();
+}
+
+RowMatrixF WeightFreeExtractor::embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const {
+  if (mean_.size() == 0) throw std::logic_error("WeightFreeExtractor::fit must run before embedding");
+  RowMatrixF f = raw_features(set, crops);
+  f = ((f.rowwise() - mean_).array().rowwise() * inv_std_.array()).matrix();
+  return f;
+}
+
+std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec) {
+  if (spec == "kinetic") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::kinetic);
+  if (spec == "geometric") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::geometric);
+  if (!std::filesystem::exists(spec))
+    throw InputError(spec, "", "no such evaluator file (and not one of: kinetic, geometric)");
+  throw InputError(spec, "",
+                   "learned evaluator weights are not supported by this version yet; use "
+                   "--features kinetic or --features geometric");
+}
+
+}  // namespace unihm

@@ -1,0 +1,60 @@
+#pragma once
+// The seam between the protocol and whatever turns motions (and captions) into embeddings: the
+// weight-free features today, the learned Guo et al. evaluator next. The protocol only sees this.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "evaluator/motion_set.hpp"
+#include "metrics/matrix_types.hpp"
+#include "metrics/motion_features.hpp"
+
+namespace unihm {
+
+// A window [start, start + length) of one motion's frames.
+struct Crop {
+  std::int64_t start = 0;
+  std::int64_t length = 0;
+};
+
+class FeatureExtractor {
+ public:
+  virtual ~FeatureExtractor() = default;
+  virtual std::string name() const = 0;            // "kinetic", "geometric", or the evaluator's name
+  virtual std::string weights_file() const { return ""; }  // "" for weight-free features
+  virtual int embedding_dim() const = 0;
+  virtual int min_frames() const = 0;  // shortest crop it can embed
+  // Fixes what depends on the ground truth (e.g. standardisation) once, before any embedding.
+  virtual void fit(const MotionSet& ground_truth) {}
+  // Row i embeds crops[i] of motion i, in input order. Must be deterministic and thread-safe.
+  virtual RowMatrixF embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const = 0;
+  virtual bool embeds_text() const { return false; }
+  // Row i embeds captions[i]; only when embeds_text().
+  virtual RowMatrixF embed_texts(const std::vector<std::string>& captions) const;
+};
+
+// Kinetic or geometric features (metrics/motion_features.hpp), standardised per dimension by the
+// ground truth's full-length mean and std, as Bailando does before FID_k / FID_g.
+class WeightFreeExtractor : public FeatureExtractor {
+ public:
+  explicit WeightFreeExtractor(MotionFeatureKind kind) : kind_(kind) {}
+  std::string name() const override { return motion_feature_name(kind_); }
+  int embedding_dim() const override { return motion_feature_dim(kind_); }
+  int min_frames() const override { return 3; }
+  void fit(const MotionSet& ground_truth) override;
+  RowMatrixF embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const override;
+
+ private:
+  RowMatrixF raw_features(const MotionSet& set, const std::vector<Crop>& crops) const;
+  MotionFeatureKind kind_;
+  Eigen::RowVectorXf mean_, inv_std_;
+};
+
+// "kinetic" | "geometric" | path of an evaluator weight file. Throws InputError for what it can't load.
+std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec);
+
+// Every motion whole: crop i = [0, lengths[i]).
+std::vector<Crop> full_length_crops(const MotionSet& set);
+
+}  // namespace unihm

@@ -1,0 +1,65 @@
+#pragma once
+// The replication protocol of the text-to-motion evaluation (PROTOCOL.md 1.6), T2M/MDM driver:
+// each replication embeds a fresh ground-truth reference pass (its own random crops), then every
+// row (ground truth first, then the models) with crops of its own, and scores each row against the
+// reference. Diversity and multimodality pairs come from one numpy-compatible stream seeded once
+// before the loop, drawn row by row in table order: diversity for all rows, then multimodality.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "evaluator/feature_extractor.hpp"
+#include "evaluator/motion_set.hpp"
+#include "metrics/confidence.hpp"
+
+namespace unihm {
+
+struct ProtocolSettings {
+  int replications = 20;
+  std::uint32_t seed = 0;
+  int batch_size = 32;          // R-precision / matching score batches
+  int diversity_times = 300;    // 100 when N <= 300, as T2M-GPT/MoMask do
+  int multimodality_times = 10;
+  bool random_crops = true;     // false: embed whole motions (no crop randomness)
+  int crop_unit = 4;
+};
+
+struct ModelInput {
+  std::string label;
+  const MotionSet* motions = nullptr;     // one generation per evaluation item
+  const MotionSet* mm_motions = nullptr;  // optional: repeated generations, `group` names the prompt
+};
+
+struct MetricSeries {
+  std::string name;
+  std::vector<double> values;  // one per replication
+  ConfidenceInterval summary;
+};
+
+struct ScoredRow {
+  std::string label;
+  bool ground_truth = false;
+  std::vector<MetricSeries> metrics;  // in metric_catalog() order, only those computed
+  const MetricSeries* find(const std::string& name) const;
+};
+
+struct ScoreReport {
+  ProtocolSettings settings;
+  std::string driver = "t2m";
+  std::string features;       // extractor name
+  std::string weights_file;   // "" for weight-free features
+  std::vector<ScoredRow> rows;  // ground truth first
+  std::vector<std::string> warnings;
+};
+
+// (done, total, what): called from the calling thread between pieces of work.
+using ProgressFn = std::function<void(int, int, const std::string&)>;
+
+// Fits the extractor on the ground truth, then runs the replications. Throws InputError when a set
+// cannot be scored (too short motions, inconsistent multimodality groups, ...).
+ScoreReport run_protocol(const MotionSet& ground_truth, const std::vector<ModelInput>& models,
+                         FeatureExtractor& extractor, const ProtocolSettings& settings,
+                         const ProgressFn& progress = {});
+
+}  // namespace unihm

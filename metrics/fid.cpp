@@ -1,0 +1,331 @@
+// Frechet distance between Gaussian fits of two embedding sets (PROTOCOL.md 1.1).
+//
+// The reference (Guo et al. and its copies) computes
+//   mu = np.mean(act, axis=0)            float32, rows summed in order, divided by N
+//   sigma = np.cov(act, rowvar=False)    float64, centred X^T X * (1 / (N - 1))
+//   fid = diff.dot(diff) + tr(S1) + tr(S2) - 2 tr(scipy.linalg.sqrtm(S1 @ S2).real)
+// Here the trace of the matrix square root is taken through symmetric eigenproblems, which is
+// mathematically the same number (S1 S2 is similar to the PSD matrix S1^(1/2) S2 S1^(1/2)) and does not
+// suffer from the non-symmetric Schur route's spurious imaginary parts.
+// GCC 12 reports false "may be used uninitialized" warnings inside Eigen's AVX-512 packet code
+// (_mm512_undefined_pd) when the eigen solvers are instantiated; they are noise.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include "metrics/fid.hpp"
+
+#include <omp.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+// GCC contracts a*b+c into an FMA under -march=native; the reference's BLAS (and numpy) rounds the
+// product first. The few kernels that must reproduce numpy's float32 bits opt out of contraction.
+#if defined(__clang__)
+#define UNIHM_NO_FP_CONTRACT
+#define UNIHM_NO_FP_CONTRACT_BODY _Pragma("clang fp contract(off)")
+#elif defined(__GNUC__)
+#define UNIHM_NO_FP_CONTRACT __attribute__((optimize("fp-contract=off")))
+#define UNIHM_NO_FP_CONTRACT_BODY
+#else
+#define UNIHM_NO_FP_CONTRACT
+#define UNIHM_NO_FP_CONTRACT_BODY
+#endif
+
+namespace unihm {
+namespace {
+
+using MatD = Eigen::MatrixXd;
+
+constexpr Eigen::Index kBlock = 64;  // fixed column blocks: results do not depend on thread count
+
+// np.mean(act, axis=0) on a C-order float32 array: per column, acc = 0; acc += row[r] in row order,
+// in float32; then acc / float(N).
+UNIHM_NO_FP_CONTRACT void column_mean_f32(const float* data, Eigen::Index rows, Eigen::Index cols,
+                                          float* out) {
+  UNIHM_NO_FP_CONTRACT_BODY
+  std::fill(out, out + cols, 0.0f);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const float* row = data + r * cols;
+    for (Eigen::Index c = 0; c < cols; ++c) out[c] += row[c];
+  }
+  const float n = static_cast<float>(rows);
+  for (Eigen::Index c = 0; c < cols; ++c) out[c] /= n;
+}
+
+// Sequential float32 dot product with each product rounded before the add, as the reference BLAS
+// sdot that numpy calls for a 1-D float32 dot.
+UNIHM_NO_FP_CONTRACT float dot_f32_sequential(const float* a, const float* b, Eigen::Index n) {
+  UNIHM_NO_FP_CONTRACT_BODY
+  float acc = 0.0f;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const float p = a[i] * b[i];
+    acc += p;
+  }
+  return acc;
+}
+
+bool all_finite(const float* p, Eigen::Index n) {
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!std::isfinite(p[i])) return false;
+  return true;
+}
+
+bool all_finite(const MatD& m) {
+  const double* p = m.data();
+  for (Eigen::Index i = 0; i < m.size(); ++i)
+    if (!std::isfinite(p[i])) return false;
+  return true;
+}
+
+// C = A * B with B split into fixed column blocks computed by OpenMP threads. Each block is a
+// single-threaded Eigen product over the same shapes whatever the thread count: bitwise stable.
+void blocked_product(const MatD& a, const MatD& b, MatD& c) {
+  c.resize(a.rows(), b.cols());
+  const Eigen::Index nblocks = (b.cols() + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
+    const Eigen::Index c0 = blk * kBlock;
+    const Eigen::Index w = std::min(kBlock, b.cols() - c0);
+    c.middleCols(c0, w).noalias() = a * b.middleCols(c0, w);
+  }
+}
+
+// C = A^T * B (both column-major, many rows), blocked over the columns of B.
+void blocked_transpose_product(const MatD& a, const MatD& b, MatD& c) {
+  c.resize(a.cols(), b.cols());
+  const Eigen::Index nblocks = (b.cols() + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
+    const Eigen::Index c0 = blk * kBlock;
+    const Eigen::Index w = std::min(kBlock, b.cols() - c0);
+    c.middleCols(c0, w).noalias() = a.transpose() * b.middleCols(c0, w);
+  }
+}
+
+double max_abs(const Eigen::VectorXd& v) {
+  double m = 0;
+  for (Eigen::Index i = 0; i < v.size(); ++i) m = std::max(m, std::abs(v[i]));
+  return m;
+}
+
+struct TraceSqrtResult {
+  double trace = 0;
+  double clamped = 0;        // sum of |lambda| of negative eigenvalues set to 0 (both eigenproblems)
+  double worst_relative = 0;  // max over both problems of |most negative lambda| / max |lambda|
+  bool finite = true;
+};
+
+// tr(sqrtm(S1 S2)) by symmetric eigenproblems. With S1 = V diag(l) V^T and W = V diag(sqrt(l+)),
+// W^T S2 W is similar to S1^(1/2) S2 S1^(1/2) (conjugated by V), so its eigenvalues are those of
+// S1 S2 and one product is saved.
+//
+// Fast path: when S1 has a Cholesky factor S1 = L L^T (positive definite to working precision),
+// W = L serves the same purpose (L^T S2 L is similar to S1 S2 too) and costs a fraction of the
+// eigendecomposition. Cholesky is backward stable when it completes, so this is as accurate as the
+// eigen route; a non-positive pivot (singular or indefinite S1) falls back to the eigen route.
+TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
+  TraceSqrtResult out;
+  const Eigen::Index n = s1.rows();
+  MatD w;
+  Eigen::LLT<MatD> llt(s1);
+  bool use_cholesky = llt.info() == Eigen::Success;
+  if (use_cholesky) {
+    w = llt.matrixL();
+    for (Eigen::Index i = 0; i < n && use_cholesky; ++i)
+      use_cholesky = std::isfinite(w(i, i)) && w(i, i) > 0;
+  }
+  if (!use_cholesky) {
+    Eigen::SelfAdjointEigenSolver<MatD> es1(s1, Eigen::ComputeEigenvectors);
+    if (es1.info() != Eigen::Success) {
+      out.finite = false;
+      return out;
+    }
+    Eigen::VectorXd l1 = es1.eigenvalues();
+    const double max1 = max_abs(l1);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (l1[i] < 0) {
+        out.clamped += -l1[i];
+        if (max1 > 0) out.worst_relative = std::max(out.worst_relative, -l1[i] / max1);
+        l1[i] = 0;
+      }
+    }
+    w = es1.eigenvectors() * l1.cwiseSqrt().asDiagonal();
+  }
+  MatD t;
+  blocked_product(s2, w, t);  // S2 W
+  MatD m;
+  blocked_transpose_product(w, t, m);  // W^T S2 W
+  m = 0.5 * (m + m.transpose()).eval();
+  if (!all_finite(m)) {
+    out.finite = false;
+    return out;
+  }
+  Eigen::SelfAdjointEigenSolver<MatD> es2(m, Eigen::EigenvaluesOnly);
+  if (es2.info() != Eigen::Success) {
+    out.finite = false;
+    return out;
+  }
+  const Eigen::VectorXd& l2 = es2.eigenvalues();
+  const double max2 = max_abs(l2);
+  double trace = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (l2[i] > 0) {
+      trace += std::sqrt(l2[i]);
+    } else if (l2[i] < 0) {
+      out.clamped += -l2[i];
+      if (max2 > 0) out.worst_relative = std::max(out.worst_relative, -l2[i] / max2);
+    }
+  }
+  out.trace = trace;
+  out.finite = std::isfinite(trace);
+  return out;
+}
+
+// Negative eigenvalues of a covariance or of the product within this fraction of the largest
+// magnitude are round-off (about n * 1e-16 for n = 512); beyond it the input was not PSD.
+constexpr double kSignificantNegative = 1e-10;
+
+}  // namespace
+
+GaussianStats gaussian_stats(const ConstRowsF& activations) {
+  const Eigen::Index n = activations.rows();
+  const Eigen::Index d = activations.cols();
+  if (n < 2) throw std::invalid_argument("gaussian_stats: need at least 2 rows for a covariance");
+  if (d < 1) throw std::invalid_argument("gaussian_stats: need at least 1 column");
+  // Work from a contiguous row-major copy only if the view is strided.
+  RowMatrixF contiguous;
+  const float* data = activations.data();
+  if (activations.outerStride() != d) {
+    contiguous = activations;
+    data = contiguous.data();
+  }
+  if (!all_finite(data, n * d))
+    throw std::invalid_argument("gaussian_stats: activations contain NaN or inf");
+
+  GaussianStats stats;
+  stats.mu.resize(d);
+  column_mean_f32(data, n, d, stats.mu.data());
+
+  // np.cov: float64 copy, column means (rows summed in order, divided by N), centred, X^T X, then
+  // multiplied by 1 / (N - 1).
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(d);
+  for (Eigen::Index r = 0; r < n; ++r) {
+    const float* row = data + r * d;
+    for (Eigen::Index c = 0; c < d; ++c) mean[c] += static_cast<double>(row[c]);
+  }
+  for (Eigen::Index c = 0; c < d; ++c) mean[c] /= static_cast<double>(n);
+  MatD xc(n, d);  // column-major: column blocks are contiguous for the block products
+  const Eigen::Index nblocks = (d + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
+    const Eigen::Index c0 = blk * kBlock;
+    const Eigen::Index c1 = std::min(d, c0 + kBlock);
+    for (Eigen::Index r = 0; r < n; ++r) {
+      const float* row = data + r * d;
+      for (Eigen::Index c = c0; c < c1; ++c) xc(r, c) = static_cast<double>(row[c]) - mean[c];
+    }
+  }
+
+  // Upper-triangle block pairs (bi <= bj), each one single-threaded product; mirrored afterwards.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (Eigen::Index bj = 0; bj < nblocks; ++bj)
+    for (Eigen::Index bi = 0; bi <= bj; ++bi) pairs.emplace_back(bi, bj);
+  MatD& sigma = stats.sigma;
+  sigma.resize(d, d);
+  const double scale = 1.0 / static_cast<double>(n - 1);
+  const auto npairs = static_cast<Eigen::Index>(pairs.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index p = 0; p < npairs; ++p) {
+    const Eigen::Index i0 = pairs[p].first * kBlock, j0 = pairs[p].second * kBlock;
+    const Eigen::Index wi = std::min(kBlock, d - i0), wj = std::min(kBlock, d - j0);
+    MatD block = xc.middleCols(i0, wi).transpose() * xc.middleCols(j0, wj);
+    block *= scale;
+    sigma.block(i0, j0, wi, wj) = block;
+    if (i0 != j0) sigma.block(j0, i0, wj, wi) = block.transpose();
+  }
+  return stats;
+}
+
+double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma1,
+                        const Eigen::VectorXf& mu2, const Eigen::MatrixXd& sigma2,
+                        FrechetDiagnostics* diagnostics) {
+  const Eigen::Index d = mu1.size();
+  if (mu2.size() != d || sigma1.rows() != d || sigma1.cols() != d || sigma2.rows() != d ||
+      sigma2.cols() != d) {
+    std::ostringstream msg;
+    msg << "frechet_distance: mismatched sizes: mu1 " << mu1.size() << ", mu2 " << mu2.size()
+        << ", sigma1 " << sigma1.rows() << "x" << sigma1.cols() << ", sigma2 " << sigma2.rows() << "x"
+        << sigma2.cols();
+    throw std::invalid_argument(msg.str());
+  }
+  if (d == 0) throw std::invalid_argument("frechet_distance: empty inputs");
+  if (!all_finite(mu1.data(), d) || !all_finite(mu2.data(), d) || !all_finite(sigma1) ||
+      !all_finite(sigma2))
+    throw std::invalid_argument("frechet_distance: mu or sigma contains NaN or inf");
+
+  FrechetDiagnostics local;
+  FrechetDiagnostics& diag = diagnostics ? *diagnostics : local;
+  diag = FrechetDiagnostics{};
+
+  // diff.dot(diff) in float32, as the reference's numpy/BLAS sdot.
+  const Eigen::VectorXf diff = mu1 - mu2;
+  const float mean_term = dot_f32_sequential(diff.data(), diff.data(), d);
+  double tr1 = 0, tr2 = 0;
+  for (Eigen::Index i = 0; i < d; ++i) {
+    tr1 += sigma1(i, i);
+    tr2 += sigma2(i, i);
+  }
+
+  // Only the symmetric part of each covariance is used (np.cov output is symmetric up to round-off).
+  MatD s1 = 0.5 * (sigma1 + sigma1.transpose());
+  MatD s2 = 0.5 * (sigma2 + sigma2.transpose());
+  TraceSqrtResult tr = trace_sqrt_product(s1, s2);
+  std::ostringstream warning;
+  if (!tr.finite) {
+    // The reference retries sqrtm with 1e-6 on both diagonals when the first result is not finite;
+    // the trace terms tr(S1), tr(S2) keep the unregularised matrices, as there.
+    const double eps = 1e-6;
+    s1.diagonal().array() += eps;
+    s2.diagonal().array() += eps;
+    tr = trace_sqrt_product(s1, s2);
+    diag.regularized = true;
+    warning << "frechet_distance: the covariance product was singular; added 1e-6 to both diagonals"
+               " (as the reference scripts do).";
+    if (!tr.finite)
+      throw std::invalid_argument(
+          "frechet_distance: the trace term is not finite even after regularisation (overflow?)");
+  }
+  diag.clamped_negative_eigenvalues = tr.clamped;
+  if (tr.worst_relative > kSignificantNegative) {
+    // Where scipy's sqrtm of the non-symmetric product returns a complex matrix and the reference
+    // script stops with "Imaginary component ...", this route clamps the negative eigenvalues to 0
+    // and returns a finite real answer with this documented warning instead.
+    if (warning.tellp() > 0) warning << " ";
+    warning << "frechet_distance: clamped negative eigenvalues to 0 (sum of |lambda| = " << tr.clamped
+            << ", largest relative to the spectrum = " << tr.worst_relative
+            << "); a covariance is not positive semi-definite. The reference scripts would stop here "
+               "with 'Imaginary component'.";
+  }
+  diag.warning = warning.str();
+  return ((static_cast<double>(mean_term) + tr1) + tr2) - 2.0 * tr.trace;
+}
+
+double fid(const ConstRowsF& gt, const ConstRowsF& gen, FrechetDiagnostics* diagnostics) {
+  if (gt.cols() != gen.cols()) {
+    std::ostringstream msg;
+    msg << "fid: gt has " << gt.cols() << " columns, gen has " << gen.cols();
+    throw std::invalid_argument(msg.str());
+  }
+  const GaussianStats a = gaussian_stats(gt);
+  const GaussianStats b = gaussian_stats(gen);
+  return frechet_distance(a.mu, a.sigma, b.mu, b.sigma, diagnostics);
+}
+
+}  // namespace unihm

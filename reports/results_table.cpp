@@ -1,0 +1,66 @@
+#include "reports/results_table.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "evaluator/metric_catalog.hpp"
+
+namespace unihm {
+
+namespace {
+// Display width of UTF-8 text: count code points, not bytes ("±" is two bytes, one column).
+std::size_t display_width(const std::string& s) {
+  return static_cast<std::size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
+}
+
+std::string pad(const std::string& s, std::size_t width, bool left) {
+  const std::string fill(width > display_width(s) ? width - display_width(s) : 0, ' ');
+  return left ? s + fill : fill + s;
+}
+}  // namespace
+
+std::vector<std::string> table_columns(const nlohmann::ordered_json& results) {
+  std::vector<std::string> cols;
+  for (const auto& info : metric_catalog())
+    for (const auto& row : results.at("rows"))
+      if (row.at("metrics").contains(info.name)) {
+        cols.push_back(info.name);
+        break;
+      }
+  return cols;
+}
+
+std::string render_text_table(const nlohmann::ordered_json& results, int decimals) {
+  const auto cols = table_columns(results);
+  std::vector<std::vector<std::string>> cells;
+  std::vector<std::string> header{"Model"};
+  for (const auto& c : cols) header.push_back(metric_info(c).label);
+  cells.push_back(header);
+  for (const auto& row : results.at("rows")) {
+    std::vector<std::string> line{row.at("model").get<std::string>()};
+    for (const auto& c : cols) {
+      const auto& m = row.at("metrics");
+      line.push_back(m.contains(c) ? fmt::format("{:.{}f}±{:.{}f}", m[c].at("mean").get<double>(), decimals,
+                                                 m[c].at("ci95").get<double>(), decimals)
+                                   : "-");
+    }
+    cells.push_back(line);
+  }
+  std::vector<std::size_t> widths(header.size(), 0);
+  for (const auto& line : cells)
+    for (std::size_t j = 0; j < line.size(); ++j) widths[j] = std::max(widths[j], display_width(line[j]));
+  std::string out;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    for (std::size_t j = 0; j < cells[i].size(); ++j) out += (j ? "  " : "") + pad(cells[i][j], widths[j], j == 0);
+    out += '\n';
+    if (i == 0) {
+      std::size_t total = 0;
+      for (auto w : widths) total += w + 2;
+      out += std::string(total - 2, '-') + '\n';
+    }
+  }
+  return out;
+}
+
+}  // namespace unihm

@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Time the numpy/scipy reference metrics (tests/reference/t2m_metrics.py) and unihm_eval side by side
+on identical synthetic data with the same thread count, and print a table of medians.
+
+    /usr/bin/python3 scripts/bench_side_by_side.py --build-dir build --threads 2 --repeats 5
+
+To add a row, append a Case(name, reference_callable, unihm_callable) to the list built in cases();
+each callable takes no argument and is timed as a whole.
+"""
+import argparse
+import os
+import pathlib
+import sys
+import time
+from typing import Callable, NamedTuple
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+class Case(NamedTuple):
+    name: str
+    reference: Callable[[], object]
+    unihm: Callable[[], object]
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--build-dir", default="build", help="CMake build dir holding python/unihm_eval*.so")
+    p.add_argument("--threads", type=int, default=2, help="OMP/OpenBLAS/MKL threads for both sides")
+    p.add_argument("--repeats", type=int, default=5, help="timed runs per entry (median reported)")
+    return p.parse_args()
+
+
+def cases(np, ref, u):
+    def embeddings(n, d, seed, shift=0.0, scale=1.0, mix=0.08):
+        g = np.random.default_rng(seed)
+        a = np.eye(d) + mix * g.standard_normal((d, d))
+        return (g.standard_normal((n, d)) @ a * scale + shift).astype(np.float32)
+
+    gt = embeddings(4640, 512, 1)
+    gen = embeddings(4640, 512, 2, shift=0.3, scale=1.1, mix=0.12)
+    motion = (0.1 * gt + embeddings(4640, 512, 3, shift=0.5)).astype(np.float32)
+
+    def ref_diversity():
+        np.random.seed(1234)
+        return ref.calculate_diversity(gen, 300)
+
+    return [
+        Case("FID 4640x512 (stats + Frechet)", lambda: ref.fid(gt, gen), lambda: u.fid(gt, gen)),
+        Case("R-precision + matching 4640x512", lambda: ref.r_precision_and_matching(gt, motion),
+             lambda: u.retrieval_scores(gt, motion)),
+        Case("diversity 300 pairs 4640x512", ref_diversity, lambda: u.diversity(gen, 300, seed=1234)),
+    ]
+
+
+def median_ms(fn, repeats):
+    fn()  # warm-up (first-touch, lazy imports)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1e3)
+    times.sort()
+    return times[len(times) // 2]
+
+
+def main():
+    args = parse_args()
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = str(args.threads)  # before numpy and the module are imported
+    build = pathlib.Path(args.build_dir)
+    if not build.is_absolute():
+        build = (pathlib.Path.cwd() / build).resolve()
+    sys.path.insert(0, str(build / "python"))
+    sys.path.insert(0, str(ROOT / "tests"))
+    import numpy as np
+    import unihm_eval as u
+    from reference import t2m_metrics as ref
+
+    rows = []
+    for case in cases(np, ref, u):
+        r = median_ms(case.reference, args.repeats)
+        v = median_ms(case.unihm, args.repeats)
+        rows.append((case.name, r, v, r / v))
+    width = max(len(r[0]) for r in rows)
+    print(f"threads={args.threads} repeats={args.repeats} numpy {np.__version__} unihm_eval {u.__version__}")
+    print(f"{'metric':<{width}}  {'reference ms':>12}  {'unihm ms':>9}  {'ratio':>7}")
+    for name, r, v, ratio in rows:
+        print(f"{name:<{width}}  {r:12.1f}  {v:9.2f}  {ratio:6.1f}x")
+
+
+if __name__ == "__main__":
+    main()

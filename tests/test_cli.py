@@ -1,0 +1,127 @@
+"""The unihm-eval command line as a user meets it: exit codes, errors, files, determinism."""
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+
+def run(cli, *args, env=None):
+    full_env = dict(os.environ, **(env or {}))
+    return subprocess.run([cli, *args], capture_output=True, text=True, env=full_env, timeout=600)
+
+
+def write_set(path, n=160, t=80, seed=0, step=0.02, **overrides):
+    """A valid motion set written by numpy alone: random walks of the 22 joints."""
+    rng = np.random.default_rng(seed)
+    lengths = rng.integers(40, t + 1, size=n)
+    joints = np.cumsum(rng.normal(0, step, size=(n, t, 22, 3)), axis=1).astype(np.float32)
+    for i, L in enumerate(lengths):
+        joints[i, L:] = 0
+    arrays = dict(joints=joints, lengths=lengths.astype(np.int64), fps=np.float64(20.0))
+    arrays.update(overrides)
+    np.savez(path, **arrays)
+    return arrays
+
+
+def test_help_teaches(cli):
+    r = run(cli, "score", "--help")
+    assert r.returncode == 0
+    for word in ("--gt", "--gen", "--features", "--replications", "--seed", "--out", "Example"):
+        assert word in r.stdout
+
+
+def test_unknown_flag_is_exit_2(cli):
+    assert run(cli, "score", "--bogus").returncode == 2
+
+
+def test_missing_file_is_named(cli, tmp_path):
+    gen = tmp_path / "gen.npz"
+    write_set(gen)
+    out = tmp_path / "r.json"
+    r = run(cli, "score", "--gt", str(tmp_path / "nope.npz"), "--gen", str(gen), "--out", str(out))
+    assert r.returncode == 2
+    assert "nope.npz" in r.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("problem", ["nan", "inf", "length", "shape", "dtype", "truncated"])
+def test_bad_generated_set(cli, tmp_path, problem):
+    gt = tmp_path / "gt.npz"
+    write_set(gt, seed=1)
+    gen = tmp_path / "gen.npz"
+    arrays = write_set(gen, seed=2)
+    key, sample = "joints", None
+    if problem in ("nan", "inf"):
+        arrays["joints"][3, 5, 7, 1] = np.nan if problem == "nan" else np.inf
+        arrays["lengths"][3] = max(arrays["lengths"][3], 10)
+        sample = 3
+    elif problem == "length":
+        arrays["lengths"][9] = 500
+        key, sample = "lengths", 9
+    elif problem == "shape":
+        arrays["joints"] = arrays["joints"][:, :, :21]
+    elif problem == "dtype":
+        arrays["lengths"] = arrays["lengths"].astype(np.float32)
+        key = "lengths"
+    np.savez(gen, **arrays)
+    if problem == "truncated":
+        data = gen.read_bytes()
+        gen.write_bytes(data[: len(data) // 2])
+    out = tmp_path / "results.json"
+    r = run(cli, "score", "--gt", str(gt), "--gen", str(gen), "--out", str(out), "--replications", "2")
+    assert r.returncode == 2, r.stderr
+    assert "gen.npz" in r.stderr
+    if problem != "truncated":
+        assert f"'{key}'" in r.stderr, r.stderr
+    if sample is not None:
+        assert f"sample {sample}" in r.stderr, r.stderr
+    assert not out.exists()
+    assert not list(tmp_path.glob("results.json*"))
+
+
+@pytest.fixture(scope="module")
+def demo_sets(cli, tmp_path_factory):
+    d = tmp_path_factory.mktemp("demo")
+    r = run(cli, "demo", "--train", "512", "--test", "320", "--replications", "3", "--quiet",
+            "--export", str(d), "--out", str(d / "demo.json"))
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def metric_means(results, metric):
+    return {row["model"]: row["metrics"][metric]["mean"] for row in results["rows"] if metric in row["metrics"]}
+
+
+def test_demo_orderings(demo_sets):
+    results = json.loads((demo_sets / "demo.json").read_text())
+    assert results["format"] == "unihm-eval results"
+    assert results["rows"][0]["model"] == "ground truth"
+    fid = metric_means(results, "fid")
+    noise = [fid[k] for k in sorted((k for k in fid if "noise" in k), key=lambda k: float(k.split()[3]))]
+    assert len(noise) >= 3
+    assert all(a < b for a, b in zip(noise, noise[1:])), noise  # FID rises with the noise level
+    assert fid["ground truth"] == min(fid.values())
+    for row in results["rows"]:
+        m = row["metrics"]["fid"]
+        assert len(m["values"]) == 3 and m["direction"] == "lower"
+        assert m["ci95"] == pytest.approx(1.96 * np.std(m["values"]) / np.sqrt(3), rel=1e-9, abs=1e-12)
+
+
+def score_json(cli, d, out, seed="3", env=None):
+    r = run(cli, "score", "--gt", str(d / "test.npz"), "--gen", str(d / "noise_1cm.npz"),
+            "--mm", str(d / "noise_1cm_mm.npz"), "--replications", "4", "--seed", seed, "--quiet",
+            "--out", str(out), env=env)
+    assert r.returncode == 0, r.stderr
+    data = json.loads(out.read_text())
+    return [row["metrics"] for row in data["rows"]]
+
+
+def test_score_is_deterministic_across_threads(cli, demo_sets, tmp_path):
+    one = score_json(cli, demo_sets, tmp_path / "a.json", env={"OMP_NUM_THREADS": "1"})
+    two = score_json(cli, demo_sets, tmp_path / "b.json", env={"OMP_NUM_THREADS": "2"})
+    assert one == two  # bit for bit: JSON keeps every double exactly
+    other_seed = score_json(cli, demo_sets, tmp_path / "c.json", seed="4")
+    assert other_seed != one
+    assert "multimodality" in one[1] and "diversity" in one[1]

@@ -1,0 +1,184 @@
+// GCC 12 warns falsely inside Eigen's AVX-512 packet code (_mm512_undefined_pd).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include <Eigen/QR>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "metrics/fid.hpp"
+
+using unihm::RowMatrixF;
+
+namespace {
+
+// Correlated Gaussian rows x = z A + shift.
+RowMatrixF correlated(int rows, int cols, unsigned seed, float shift, float mix_scale = 0.1f) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  RowMatrixF z(rows, cols), a(cols, cols);
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j < cols; ++j) z(i, j) = normal(gen);
+  for (int i = 0; i < cols; ++i)
+    for (int j = 0; j < cols; ++j) a(i, j) = (i == j ? 1.0f : 0.0f) + mix_scale * normal(gen);
+  RowMatrixF x = z * a;
+  x.array() += shift;
+  return x;
+}
+
+Eigen::MatrixXd random_orthogonal(int n, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd g(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) g(i, j) = normal(gen);
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(g);
+  return qr.householderQ();
+}
+
+}  // namespace
+
+TEST_CASE("gaussian_stats equals numpy's mean and cov definitions", "[fid]") {
+  const RowMatrixF x = correlated(200, 24, 1, 0.5f);
+  const auto s = unihm::gaussian_stats(x);
+  REQUIRE(s.mu.size() == 24);
+  REQUIRE(s.sigma.rows() == 24);
+  for (int c = 0; c < 24; ++c) {
+    float acc = 0;  // rows in order, float32, then / N
+    for (int r = 0; r < 200; ++r) acc += x(r, c);
+    CHECK(s.mu[c] == acc / 200.0f);
+  }
+  Eigen::MatrixXd xd = x.cast<double>();
+  const Eigen::RowVectorXd mean = xd.colwise().mean();
+  xd.rowwise() -= mean;
+  const Eigen::MatrixXd cov = xd.transpose() * xd / 199.0;
+  CHECK((s.sigma - cov).cwiseAbs().maxCoeff() < 1e-12 * cov.cwiseAbs().maxCoeff());
+  CHECK(s.sigma == s.sigma.transpose());
+  CHECK_THROWS_AS(unihm::gaussian_stats(x.topRows(1)), std::invalid_argument);
+}
+
+TEST_CASE("FID of a set with itself is ~0", "[fid]") {
+  const RowMatrixF x = correlated(1000, 64, 2, 0.2f);
+  const double f = unihm::fid(x, x);
+  CHECK(std::abs(f) < 1e-9);
+}
+
+TEST_CASE("FID of commuting Gaussians equals the closed form", "[fid]") {
+  const int n = 64;
+  const Eigen::MatrixXd q = random_orthogonal(n, 3);
+  Eigen::VectorXd a(n), b(n);
+  Eigen::VectorXf mu1(n), mu2(n);
+  for (int i = 0; i < n; ++i) {
+    a[i] = 0.5 + 0.1 * i;
+    b[i] = 2.0 + std::sin(double(i));
+    mu1[i] = 0.25f * float(i % 5);
+    mu2[i] = -0.5f * float(i % 3);
+  }
+  const Eigen::MatrixXd s1 = q * a.asDiagonal() * q.transpose();
+  const Eigen::MatrixXd s2 = q * b.asDiagonal() * q.transpose();
+  double expected = 0;
+  for (int i = 0; i < n; ++i) {
+    const double dm = double(mu1[i] - mu2[i]);
+    expected += dm * dm + (std::sqrt(a[i]) - std::sqrt(b[i])) * (std::sqrt(a[i]) - std::sqrt(b[i]));
+  }
+  unihm::FrechetDiagnostics diag;
+  CHECK(unihm::frechet_distance(mu1, s1, mu2, s2, &diag) == Approx(expected).epsilon(1e-10));
+  CHECK(diag.warning.empty());
+  CHECK_FALSE(diag.regularized);
+}
+
+TEST_CASE("diagonal covariances give the sum formula", "[fid]") {
+  const int n = 10;
+  Eigen::MatrixXd s1 = Eigen::MatrixXd::Zero(n, n), s2 = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXf mu1 = Eigen::VectorXf::Zero(n), mu2 = Eigen::VectorXf::Constant(n, 1.0f);
+  double expected = 0;
+  for (int i = 0; i < n; ++i) {
+    s1(i, i) = 1.0 + i;
+    s2(i, i) = 4.0 / (1.0 + i);
+    expected += 1.0 + s1(i, i) + s2(i, i) - 2.0 * std::sqrt(s1(i, i) * s2(i, i));
+  }
+  CHECK(unihm::frechet_distance(mu1, s1, mu2, s2) == Approx(expected).epsilon(1e-12));
+  // two unit Gaussians one apart in every coordinate: FID = n
+  const Eigen::MatrixXd id = Eigen::MatrixXd::Identity(n, n);
+  CHECK(unihm::frechet_distance(mu1, id, mu2, id) == Approx(double(n)).epsilon(1e-12));
+}
+
+TEST_CASE("FID does not depend on the row order of gt", "[fid]") {
+  const RowMatrixF gt = correlated(600, 32, 4, 0.0f);
+  const RowMatrixF gen = correlated(500, 32, 5, 0.3f);
+  RowMatrixF reversed = gt.colwise().reverse();
+  const double f = unihm::fid(gt, gen);
+  const double g = unihm::fid(reversed, gen);
+  // only the float32 mean's summation order changes
+  CHECK(g == Approx(f).epsilon(1e-6));
+  CHECK(f > 1.0);
+}
+
+TEST_CASE("rank-deficient covariances (N < D) give a finite FID without warnings", "[fid]") {
+  const RowMatrixF gt = correlated(100, 256, 6, 0.0f);
+  const RowMatrixF gen = correlated(100, 256, 7, 0.2f);
+  unihm::FrechetDiagnostics diag;
+  const double f = unihm::fid(gt, gen, &diag);
+  CHECK(std::isfinite(f));
+  CHECK(f > 0);
+  CHECK(diag.warning.empty());
+  // The same set twice is still ~0 although sigma is singular: the ~156 zero eigenvalues come back
+  // as round-off of order eps * |S|^2 whose square roots add up to ~1e-8 of the trace.
+  const auto s = unihm::gaussian_stats(gt);
+  CHECK(std::abs(unihm::fid(gt, gt)) < 1e-6 * 2 * s.sigma.trace());
+}
+
+TEST_CASE("a covariance that is not PSD is clamped with a warning instead of crashing", "[fid]") {
+  const int n = 8;
+  Eigen::MatrixXd s1 = Eigen::MatrixXd::Identity(n, n);
+  s1(0, 0) = -0.5;  // not a covariance: scipy's sqrtm would give an imaginary component
+  const Eigen::MatrixXd s2 = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXf mu = Eigen::VectorXf::Zero(n);
+  unihm::FrechetDiagnostics diag;
+  const double f = unihm::frechet_distance(mu, s1, mu, s2, &diag);
+  CHECK(std::isfinite(f));
+  CHECK(diag.clamped_negative_eigenvalues == Approx(0.5));
+  CHECK_FALSE(diag.warning.empty());
+  CHECK(diag.warning.find("Imaginary component") != std::string::npos);
+  // tr(S1) + tr(S2) - 2 * (7 ones + sqrt(0)) = 6.5 + 8 - 14
+  CHECK(f == Approx(0.5).epsilon(1e-12));
+}
+
+TEST_CASE("NaN/inf and mismatched sizes are errors", "[fid]") {
+  Eigen::VectorXf mu = Eigen::VectorXf::Zero(4);
+  Eigen::MatrixXd s = Eigen::MatrixXd::Identity(4, 4);
+  Eigen::MatrixXd bad = s;
+  bad(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(unihm::frechet_distance(mu, bad, mu, s), std::invalid_argument);
+  Eigen::VectorXf mu_inf = mu;
+  mu_inf[0] = std::numeric_limits<float>::infinity();
+  CHECK_THROWS_AS(unihm::frechet_distance(mu_inf, s, mu, s), std::invalid_argument);
+  CHECK_THROWS_AS(unihm::frechet_distance(mu, s, Eigen::VectorXf::Zero(3), s), std::invalid_argument);
+  RowMatrixF x = correlated(20, 4, 1, 0.0f);
+  RowMatrixF y = x;
+  y(3, 1) = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_AS(unihm::fid(x, y), std::invalid_argument);
+  CHECK_THROWS_AS(unihm::fid(x, correlated(20, 5, 1, 0.0f)), std::invalid_argument);
+}
+
+TEST_CASE("FID is bitwise identical for 1 and 2 threads", "[fid]") {
+  const RowMatrixF gt = correlated(2000, 200, 8, 0.0f);  // 200 columns: a partial last block
+  const RowMatrixF gen = correlated(1500, 200, 9, 0.1f);
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const auto s1 = unihm::gaussian_stats(gt);
+  const double f1 = unihm::fid(gt, gen);
+  omp_set_num_threads(2);
+  const auto s2 = unihm::gaussian_stats(gt);
+  const double f2 = unihm::fid(gt, gen);
+  omp_set_num_threads(saved);
+  CHECK(s1.mu == s2.mu);
+  CHECK(s1.sigma == s2.sigma);
+  CHECK(f1 == f2);
+}
