@@ -130,6 +130,9 @@ struct TraceSqrtResult {
 // W = L serves the same purpose (L^T S2 L is similar to S1 S2 too) and costs a fraction of the
 // eigendecomposition. Cholesky is backward stable when it completes, so this is as accurate as the
 // eigen route; a non-positive pivot (singular or indefinite S1) falls back to the eigen route.
+// Smallest squared Cholesky pivot, relative to S1's largest variance, for the fast path.
+constexpr double kCholeskyPivotFloor = 1e-6;
+
 TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
   TraceSqrtResult out;
   const Eigen::Index n = s1.rows();
@@ -138,8 +141,11 @@ TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
   bool use_cholesky = llt.info() == Eigen::Success;
   if (use_cholesky) {
     w = llt.matrixL();
+    // Cholesky's backward error (n eps |S1|) reaches the product's near-zero eigenvalues, whose
+    // square roots magnify it; with a tiny pivot (near-singular S1) the eigen route is more accurate.
+    const double floor = kCholeskyPivotFloor * s1.diagonal().maxCoeff();
     for (Eigen::Index i = 0; i < n && use_cholesky; ++i)
-      use_cholesky = std::isfinite(w(i, i)) && w(i, i) > 0;
+      use_cholesky = std::isfinite(w(i, i)) && w(i, i) * w(i, i) > floor;
   }
   if (!use_cholesky) {
     Eigen::SelfAdjointEigenSolver<MatD> es1(s1, Eigen::ComputeEigenvectors);

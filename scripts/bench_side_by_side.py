@@ -21,6 +21,7 @@ class Case(NamedTuple):
     name: str
     reference: Callable[[], object]
     unihm: Callable[[], object]
+    repeats: int = 0  # 0: --repeats; long end-to-end rows use fewer
 
 
 def parse_args():
@@ -45,11 +46,22 @@ def cases(np, ref, u):
         np.random.seed(1234)
         return ref.calculate_diversity(gen, 300)
 
+    bench = u.make_synthetic_benchmark(train_motions=16, test_motions=4640, seed=3)
+    test = bench["test"]
+    noisy = dict(test, joints=(test["joints"] + np.random.default_rng(4).normal(0, 0.01, test["joints"].shape))
+                 .astype(np.float32))
+
+    def ref_score():
+        from reference import protocol
+        return protocol.score(test, [("noisy", noisy, None)], replications=20, seed=0)
+
     return [
         Case("FID 4640x512 (stats + Frechet)", lambda: ref.fid(gt, gen), lambda: u.fid(gt, gen)),
         Case("R-precision + matching 4640x512", lambda: ref.r_precision_and_matching(gt, motion),
              lambda: u.retrieval_scores(gt, motion)),
         Case("diversity 300 pairs 4640x512", ref_diversity, lambda: u.diversity(gen, 300, seed=1234)),
+        Case("score: 20 replications, 4640 motions, kinetic", ref_score,
+             lambda: u.score(test, [noisy], replications=20, seed=0), repeats=3),
     ]
 
 
@@ -79,8 +91,9 @@ def main():
 
     rows = []
     for case in cases(np, ref, u):
-        r = median_ms(case.reference, args.repeats)
-        v = median_ms(case.unihm, args.repeats)
+        repeats = case.repeats or args.repeats
+        r = median_ms(case.reference, repeats)
+        v = median_ms(case.unihm, repeats)
         rows.append((case.name, r, v, r / v))
     width = max(len(r[0]) for r in rows)
     print(f"threads={args.threads} repeats={args.repeats} numpy {np.__version__} unihm_eval {u.__version__}")

@@ -227,3 +227,36 @@ def test_numpy_random_state_streams(seed):
     big = u.NumpyRandomState(seed)
     assert [big.random_interval(2**40) for _ in range(4)] == \
         np.random.RandomState(seed).randint(0, 2**40 + 1, size=4, dtype=np.int64).tolist()
+
+
+def test_fid_near_identical_singular():
+    """Two crop passes of the same motions: rank-deficient, nearly equal covariances, FID ~ 0.005.
+
+    tr sqrtm(S1 S2) is the nuclear norm of S2^(1/2) S1^(1/2); its singular values carry no square-root
+    amplification of round-off, so that route is the accurate value here. unihm_eval must be within
+    5e-7 of it; scipy's sqrtm route is printed for the record (it is off by about 3e-6)."""
+    import unihm_eval
+    from reference import protocol, t2m_metrics as t2m
+
+    gt = unihm_eval.make_synthetic_benchmark(train_motions=16, test_motions=360, seed=11)["test"]
+    fx = protocol.WeightFree.__new__(protocol.WeightFree)
+    fx.kind = "kinetic"
+    protocol.WeightFree.__init__(fx, "kinetic", gt)
+    a = fx.embed(gt, *protocol.draw_crops(gt["lengths"], 7, 0, 0))
+    b = fx.embed(gt, *protocol.draw_crops(gt["lengths"], 7, 0, 1))
+    m1, s1 = t2m.calculate_activation_statistics(a)
+    m2, s2 = t2m.calculate_activation_statistics(b)
+    assert np.linalg.eigvalsh(s1)[0] < 1e-12  # singular, the hard case
+
+    def half(s):
+        w, v = np.linalg.eigh(s)
+        return v * np.sqrt(np.clip(w, 0, None))
+
+    diff = (m1 - m2).astype(np.float32)
+    accurate = (float(diff.dot(diff)) + np.trace(s1) + np.trace(s2)
+                - 2 * np.linalg.svd(half(s2).T @ half(s1), compute_uv=False).sum())
+    ours = unihm_eval.frechet_distance(m1, s1, m2, s2)
+    scipy_route = t2m.calculate_frechet_distance(m1, s1, m2, s2)
+    print(f"accurate {accurate:.10f} ours {ours:.10f} scipy {scipy_route:.10f}")
+    assert abs(ours - accurate) < 5e-7
+    assert abs(scipy_route - accurate) < 1e-5

@@ -96,11 +96,12 @@ int run_demo(const DemoOptions& o) {
 
 void add_demo_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<DemoOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "demo",
-      "Run the embedded synthetic benchmark: generate text-annotated motions, score ground truth, ground truth\n"
-      "with increasing joint noise, a caption-retrieval baseline and a random-motion baseline, and print a\n"
-      "Table-I-style table. Needs no downloads. Example:\n  unihm-eval demo --out results/demo.json");
+  CLI::App* cmd = app.add_subcommand("demo", "Run the embedded synthetic benchmark end to end (no downloads)");
+  cmd->footer(
+      "Generates text-annotated motions, scores ground truth, ground truth with increasing joint noise,\n"
+      "a caption-retrieval baseline and a random-motion baseline, and prints a Table-I-style table.\n"
+      "Example:\n  unihm-eval demo --out results/demo.json\n"
+      "  unihm-eval demo --export sets/   # also write the sets, to try `unihm-eval score` on them");
   cmd->add_option("--out", o->out, "results JSON to write");
   cmd->add_option("--features", o->features, "'kinetic' or 'geometric'")->capture_default_str();
   cmd->add_option("--replications", o->protocol.replications, "protocol replications")->capture_default_str();

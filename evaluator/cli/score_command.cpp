@@ -52,13 +52,13 @@ int run_score(const ScoreOptions& o) {
 
 void add_score_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<ScoreOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "score",
-      "Score generated motion sets against ground truth with the 20-replication protocol.\n"
-      "Example:\n  unihm-eval score --gt gt.npz --gen mine.npz --features kinetic --out results.json\n"
+  CLI::App* cmd = app.add_subcommand("score", "Score generated motion sets against ground truth (20 replications)");
+  cmd->footer(
+      "Example:\n  unihm-eval score --gt gt.npz --gen mine.npz --features kinetic --out results.json\n\n"
       "Motion sets are .npz files (README: 'Motion set files'). Each replication draws new random crops\n"
       "for every set, embeds them, and scores FID against a fresh ground-truth pass; diversity and\n"
-      "multimodality pairs follow numpy's legacy stream seeded once with --seed.");
+      "multimodality pairs follow numpy's legacy stream seeded once with --seed. Exit codes: 0 success,\n"
+      "2 bad input (the message names the file, the key and the sample).");
   cmd->add_option("--gt", o->gt, "ground-truth motion set (.npz)")->required();
   cmd->add_option("--gen", o->gen, "generated motion set(s) (.npz), one table row each")->required();
   cmd->add_option("--label", o->labels, "row label per --gen file (default: the file name)");

@@ -1,0 +1,45 @@
+"""unihm_eval.score against tests/reference/protocol.py: the whole replication protocol, end to end."""
+import numpy as np
+import pytest
+
+import unihm_eval
+from reference import protocol
+
+
+@pytest.fixture(scope="module")
+def sets():
+    bench = unihm_eval.make_synthetic_benchmark(train_motions=200, test_motions=360, seed=11)
+    test = bench["test"]
+    rng = np.random.default_rng(5)
+    noisy = dict(test, joints=(test["joints"] + rng.normal(0, 0.01, test["joints"].shape)).astype(np.float32))
+    # 12 prompts x 12 repeats of the first training motions, jittered, for multimodality.
+    idx = np.tile(np.arange(12), 12)
+    train = bench["train"]
+    mm = {"joints": (train["joints"][idx] + rng.normal(0, 0.02, (len(idx),) + train["joints"].shape[1:]))
+          .astype(np.float32), "lengths": train["lengths"][idx], "fps": train["fps"], "group": idx.astype(np.int64)}
+    return test, noisy, mm
+
+
+@pytest.mark.parametrize("kind", ["kinetic", "geometric"])
+def test_score_matches_reference_protocol(sets, kind):
+    test, noisy, mm = sets
+    ours = unihm_eval.score(test, [noisy], labels=["noisy"], multimodality=[mm], features=kind,
+                            replications=3, seed=7)
+    ref = protocol.score(test, [("noisy", noisy, mm)], kind=kind, replications=3, seed=7)
+    rows = {row["model"]: row["metrics"] for row in ours["rows"]}
+    assert list(rows) == list(ref)
+    for label, metrics in ref.items():
+        assert set(rows[label]) == set(metrics)
+        for name, (values, mean, ci) in metrics.items():
+            # 1e-6 relative. The ground-truth FID (about 0.005) is a difference of traces near 100 of
+            # nearly singular covariances; there scipy's sqrtm is itself off by about 3e-6 absolute
+            # (test_metrics_parity.py::test_fid_near_identical_singular measures it against the SVD
+            # route), so FID gets 1e-5 absolute on top. Other metrics get 1e-7 absolute.
+            atol = 1e-5 if name == "fid" else 1e-7
+            np.testing.assert_allclose(rows[label][name]["values"], values, rtol=1e-6, atol=atol,
+                                       err_msg=f"{label} {name}")
+            assert rows[label][name]["mean"] == pytest.approx(mean, rel=1e-6, abs=atol)
+            # The CI is a spread of nearly equal values: value errors of 1e-6 x |v| move it by at most
+            # 2 x 1.96 / sqrt(n) x 1e-6 x max|v|, so that is its tolerance.
+            ci_tol = 2 * 1.96 / np.sqrt(len(values)) * (1e-6 * np.max(np.abs(values)) + atol)
+            assert abs(rows[label][name]["ci95"] - ci) <= ci_tol, f"{label} {name}"
