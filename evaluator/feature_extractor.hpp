@@ -30,6 +30,8 @@ class FeatureExtractor {
   // Row i embeds crops[i] of motion i, in input order. Must be deterministic and thread-safe.
   virtual RowMatrixF embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const = 0;
   virtual bool embeds_text() const { return false; }
+  // Drops embeddings memoised during a run (crops repeat across replications); run_protocol calls it.
+  virtual void clear_cache() {}
   // Row i embeds captions[i]; only when embeds_text().
   virtual RowMatrixF embed_texts(const std::vector<std::string>& captions) const;
 };

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <map>
+#include <memory>
 
 #include "evaluator/input_error.hpp"
 #include "evaluator/metric_catalog.hpp"
@@ -39,6 +40,7 @@ struct Row {
   int diversity_times = 0;  // 0: not computed
   std::map<std::string, std::vector<double>> values;
   bool warned_fid = false;
+  std::shared_ptr<MotionSet> limited;  // the first max_generated items, when limited
 };
 
 std::string set_label(const MotionSet& set, const std::string& fallback) {
@@ -92,22 +94,38 @@ int diversity_times_for(std::int64_t n, int requested, const std::string& label,
   return 0;
 }
 
-RowMatrixF embed_pass(const FeatureExtractor& fx, const MotionSet& set, const ProtocolSettings& s, int rep,
-                      std::uint64_t pass) {
-  const auto crops = s.random_crops ? draw_crops(set, s.crop_unit, fx.min_frames(), s.seed, rep, pass)
-                                    : full_length_crops(set);
-  return fx.embed_motions(set, crops);
+// One replication's context: where choices come from and which ones this replication made.
+struct Replication {
+  const ProtocolSettings& settings;
+  const FeatureExtractor& fx;
+  ProtocolDraws& draws;
+  int rep;
+};
+
+RowMatrixF embed_pass(const Replication& r, const MotionSet& set, std::uint64_t pass) {
+  const auto crops = r.settings.random_crops ? r.draws.crops(set, r.rep, pass, r.settings.crop_unit, r.fx.min_frames())
+                                             : full_length_crops(set);
+  return r.fx.embed_motions(set, crops);
 }
 
-void score_row(Row& row, const RowMatrixF& emb, const GaussianStats& reference, const FeatureExtractor& fx,
-               const ProtocolSettings& s, int rep, std::uint64_t pass, std::vector<std::string>& warnings) {
-  if (fx.embeds_text() && !row.motions->texts.empty()) {
-    const auto captions = draw_captions(*row.motions, s.seed, rep, pass);
-    const RowMatrixF text = fx.embed_texts(captions);
-    const auto r = retrieval_scores(text, emb, s.batch_size, kTopK);
-    row.values["matching_score"].push_back(r.matching_score);
-    for (int k = 0; k < kTopK; ++k) row.values[fmt::format("r_precision_top{}", k + 1)].push_back(r.r_precision[k]);
-  }
+// Captions `choice` of `texts_of` (the set whose captions are read), one per item.
+std::vector<std::string> chosen_captions(const MotionSet& texts_of, const std::vector<std::int64_t>& choice) {
+  std::vector<std::string> out(choice.size());
+  for (std::size_t i = 0; i < choice.size(); ++i)
+    if (choice[i] >= 0 && choice[i] < static_cast<std::int64_t>(texts_of.texts[i].size()))
+      out[i] = texts_of.texts[i][choice[i]];
+  return out;
+}
+
+void score_retrieval(Row& row, const RowMatrixF& emb, const std::vector<std::string>& captions, const Replication& r) {
+  const RowMatrixF text = r.fx.embed_texts(captions);
+  const auto scores = retrieval_scores(text, emb, r.settings.batch_size, kTopK);
+  row.values["matching_score"].push_back(scores.matching_score);
+  for (int k = 0; k < kTopK; ++k)
+    row.values[fmt::format("r_precision_top{}", k + 1)].push_back(scores.r_precision[k]);
+}
+
+void score_fid(Row& row, const RowMatrixF& emb, const GaussianStats& reference, std::vector<std::string>& warnings) {
   const GaussianStats stats = gaussian_stats(emb);
   FrechetDiagnostics diagnostics;
   row.values["fid"].push_back(frechet_distance(reference.mu, reference.sigma, stats.mu, stats.sigma, &diagnostics));
@@ -117,26 +135,82 @@ void score_row(Row& row, const RowMatrixF& emb, const GaussianStats& reference, 
   }
 }
 
-double row_multimodality(const Row& row, const RowMatrixF& emb, const ProtocolSettings& s, NumpyRandomState& rng) {
+double row_multimodality(const Row& row, const RowMatrixF& emb, const Replication& r, std::size_t k) {
   const auto& L = row.mm_layout;
   const std::int64_t d = emb.cols();
   RowMatrixF grouped(L.prompts, L.repeats * d);
   for (std::int64_t p = 0; p < L.prompts; ++p)
-    for (std::int64_t r = 0; r < L.repeats; ++r)
-      grouped.block(p, r * d, 1, d) = emb.row(L.order[p * L.repeats + r]);
-  return multimodality(grouped, static_cast<int>(L.repeats), s.multimodality_times, rng);
+    for (std::int64_t q = 0; q < L.repeats; ++q)
+      grouped.block(p, q * d, 1, d) = emb.row(L.order[p * L.repeats + q]);
+  const auto pairs = r.draws.multimodality_pairs(L.repeats, r.settings.multimodality_times, r.rep, k);
+  return multimodality(grouped, static_cast<int>(L.repeats), pairs.first, pairs.second);
+}
+
+// One replication over all rows; returns nothing, appends to each row's values.
+void run_replication(std::vector<Row>& rows, const Replication& r, std::vector<std::string>& warnings) {
+  const bool paired = r.settings.driver == "paired";
+  const bool texts = r.fx.embeds_text();
+  const MotionSet& gt = *rows[0].motions;
+  // Paired: the ground-truth row's own pass (1) is the reference; t2m: a separate pass 0.
+  std::vector<RowMatrixF> embeddings(rows.size());
+  embeddings[0] = embed_pass(r, gt, 1);
+  const GaussianStats reference = gaussian_stats(paired ? embeddings[0] : embed_pass(r, gt, 0));
+  std::vector<std::int64_t> gt_captions;
+  if (texts && !gt.texts.empty()) gt_captions = r.draws.captions(gt, r.rep, 1);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    Row& row = rows[k];
+    const std::uint64_t pass = 1 + 2 * k;
+    if (k > 0) embeddings[k] = embed_pass(r, *row.motions, pass);
+    if (texts) {
+      if (k == 0 && !gt_captions.empty()) {
+        score_retrieval(row, embeddings[k], chosen_captions(gt, gt_captions), r);
+      } else if (k > 0 && paired && !gt_captions.empty()) {
+        score_retrieval(row, embeddings[k], chosen_captions(gt, gt_captions), r);
+      } else if (k > 0 && !row.motions->texts.empty()) {
+        score_retrieval(row, embeddings[k], chosen_captions(*row.motions, r.draws.captions(*row.motions, r.rep, pass)), r);
+      }
+    }
+    score_fid(row, embeddings[k], reference, warnings);
+  }
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows[k].diversity_times > 0) {
+      const auto pairs = r.draws.diversity_pairs(embeddings[k].rows(), rows[k].diversity_times, r.rep, k);
+      rows[k].values["diversity"].push_back(diversity(embeddings[k], pairs.first, pairs.second));
+    }
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows[k].mm_motions)
+      rows[k].values["multimodality"].push_back(
+          row_multimodality(rows[k], embed_pass(r, *rows[k].mm_motions, 2 + 2 * k), r, k));
+}
+
+void limit_generated(Row& row, std::int64_t max_generated) {
+  if (max_generated <= 0 || row.motions->num_motions <= max_generated) return;
+  std::vector<std::int64_t> first(static_cast<std::size_t>(max_generated));
+  for (std::int64_t i = 0; i < max_generated; ++i) first[i] = i;
+  row.limited = std::make_shared<MotionSet>(row.motions->subset(first));
+  row.motions = row.limited.get();
 }
 
 std::vector<Row> make_rows(const MotionSet& gt, const std::vector<ModelInput>& models, const FeatureExtractor& fx,
                            const ProtocolSettings& s, std::vector<std::string>& warnings) {
+  if (s.driver != "t2m" && s.driver != "paired")
+    throw InputError("", "--driver", fmt::format("unknown driver '{}' (t2m or paired)", s.driver));
   std::vector<Row> rows;
-  rows.push_back({"ground truth", true, &gt, nullptr, {}, 0, {}, false});
-  for (const auto& m : models) rows.push_back({m.label, false, m.motions, m.mm_motions, {}, 0, {}, false});
-  for (auto& row : rows) {
-    check_croppable(*row.motions, row.label, std::max(fx.min_frames(), s.crop_unit));
+  rows.push_back({"ground truth", true, &gt, nullptr, {}, 0, {}, false, nullptr});
+  for (const auto& m : models) rows.push_back({m.label, false, m.motions, m.mm_motions, {}, 0, {}, false, nullptr});
+  const int min_frames = std::max(fx.min_frames(), s.crop_unit);
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    Row& row = rows[k];
+    if (k > 0) limit_generated(row, s.max_generated);
+    if (k > 0 && s.driver == "paired" && row.motions->num_motions != gt.num_motions)
+      throw InputError(set_label(*row.motions, row.label), "joints",
+                       fmt::format("the paired driver reads generated item i with ground-truth item i's caption: "
+                                   "{} generated items for {} ground-truth items",
+                                   row.motions->num_motions, gt.num_motions));
+    check_croppable(*row.motions, row.label, min_frames);
     row.diversity_times = diversity_times_for(row.motions->num_motions, s.diversity_times, row.label, warnings);
     if (row.mm_motions) {
-      check_croppable(*row.mm_motions, row.label, std::max(fx.min_frames(), s.crop_unit));
+      check_croppable(*row.mm_motions, row.label, min_frames);
       row.mm_layout = multimodality_layout(*row.mm_motions, row.label, s.multimodality_times);
     }
     if (row.motions->fps != gt.fps)
@@ -159,37 +233,28 @@ ScoredRow summarise(const Row& row) {
 }  // namespace
 
 ScoreReport run_protocol(const MotionSet& gt, const std::vector<ModelInput>& models, FeatureExtractor& fx,
-                         const ProtocolSettings& s, const ProgressFn& progress) {
+                         const ProtocolSettings& s, const ProgressFn& progress, ProtocolDraws* draws) {
   if (s.replications < 1) throw InputError("", "--replications", "must be at least 1");
   ScoreReport report;
   report.settings = s;
+  report.driver = s.driver;
   report.features = fx.name();
   report.weights_file = fx.weights_file();
   check_croppable(gt, "ground truth", std::max(fx.min_frames(), s.crop_unit));
   std::vector<Row> rows = make_rows(gt, models, fx, s, report.warnings);
   fx.fit(gt);
 
-  NumpyRandomState rng(s.seed);  // seeded once before the loop, never per replication
-  const int steps_per_rep = 1 + static_cast<int>(rows.size());
-  for (int rep = 0; rep < s.replications; ++rep) {
-    if (progress) progress(rep * steps_per_rep, s.replications * steps_per_rep, "ground-truth reference pass");
-    const GaussianStats reference = gaussian_stats(embed_pass(fx, gt, s, rep, 0));
-    std::vector<RowMatrixF> embeddings;
-    for (std::size_t k = 0; k < rows.size(); ++k) {
-      if (progress) progress(rep * steps_per_rep + 1 + int(k), s.replications * steps_per_rep, rows[k].label);
-      const std::uint64_t pass = 1 + 2 * k;
-      embeddings.push_back(embed_pass(fx, *rows[k].motions, s, rep, pass));
-      score_row(rows[k], embeddings.back(), reference, fx, s, rep, pass, report.warnings);
-    }
-    for (std::size_t k = 0; k < rows.size(); ++k)
-      if (rows[k].diversity_times > 0)
-        rows[k].values["diversity"].push_back(diversity(embeddings[k], rows[k].diversity_times, rng));
-    for (std::size_t k = 0; k < rows.size(); ++k)
-      if (rows[k].mm_motions)
-        rows[k].values["multimodality"].push_back(
-            row_multimodality(rows[k], embed_pass(fx, *rows[k].mm_motions, s, rep, 2 + 2 * k), s, rng));
+  std::unique_ptr<ProtocolDraws> streams;
+  if (!draws) {
+    streams = make_stream_draws(s.seed);  // numpy's stream is seeded once, before the loop
+    draws = streams.get();
   }
-  if (progress) progress(s.replications * steps_per_rep, s.replications * steps_per_rep, "done");
+  for (int rep = 0; rep < s.replications; ++rep) {
+    if (progress) progress(rep, s.replications, fmt::format("replication {}/{}", rep + 1, s.replications));
+    run_replication(rows, Replication{s, fx, *draws, rep}, report.warnings);
+  }
+  if (progress) progress(s.replications, s.replications, "done");
+  fx.clear_cache();
   for (const auto& row : rows) report.rows.push_back(summarise(row));
   return report;
 }

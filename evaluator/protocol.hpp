@@ -1,9 +1,12 @@
 #pragma once
-// The replication protocol of the text-to-motion evaluation (PROTOCOL.md 1.6), T2M/MDM driver:
-// each replication embeds a fresh ground-truth reference pass (its own random crops), then every
-// row (ground truth first, then the models) with crops of its own, and scores each row against the
-// reference. Diversity and multimodality pairs come from one numpy-compatible stream seeded once
-// before the loop, drawn row by row in table order: diversity for all rows, then multimodality.
+// The replication protocol of the text-to-motion evaluation (PROTOCOL.md 1.6).
+// Driver "t2m" (T2M, MDM): each replication embeds a fresh ground-truth reference pass (its own random
+// crops), then every row (ground truth first, then the models) with crops of its own, and scores
+// each row against the reference. Driver "paired" (T2M-GPT, MoMask, MLD): one ground-truth pass per
+// replication is both the reference and the ground-truth row, and generated item i is read with the
+// caption drawn for ground-truth item i (it was generated from it). Diversity and multimodality pairs
+// come from one numpy-compatible stream seeded once before the loop, drawn row by row in table order:
+// diversity for all rows, then multimodality.
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -11,6 +14,7 @@
 
 #include "evaluator/feature_extractor.hpp"
 #include "evaluator/motion_set.hpp"
+#include "evaluator/protocol_draws.hpp"
 #include "metrics/confidence.hpp"
 
 namespace unihm {
@@ -23,6 +27,8 @@ struct ProtocolSettings {
   int multimodality_times = 10;
   bool random_crops = true;     // false: embed whole motions (no crop randomness)
   int crop_unit = 4;
+  std::string driver = "t2m";   // "t2m" or "paired"
+  std::int64_t max_generated = 0;  // > 0: score only the first so many generated items (MDM: 1024)
 };
 
 struct ModelInput {
@@ -57,9 +63,10 @@ struct ScoreReport {
 using ProgressFn = std::function<void(int, int, const std::string&)>;
 
 // Fits the extractor on the ground truth, then runs the replications. Throws InputError when a set
-// cannot be scored (too short motions, inconsistent multimodality groups, ...).
+// cannot be scored (too short motions, inconsistent multimodality groups, ...). `draws` replaces the
+// documented streams (replay, recording); null means make_stream_draws(settings.seed).
 ScoreReport run_protocol(const MotionSet& ground_truth, const std::vector<ModelInput>& models,
                          FeatureExtractor& extractor, const ProtocolSettings& settings,
-                         const ProgressFn& progress = {});
+                         const ProgressFn& progress = {}, ProtocolDraws* draws = nullptr);
 
 }  // namespace unihm

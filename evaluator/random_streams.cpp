@@ -40,17 +40,16 @@ std::vector<Crop> draw_crops(const MotionSet& set, int unit, int min_frames, std
   return crops;
 }
 
-std::vector<std::string> draw_captions(const MotionSet& set, std::uint64_t seed, std::uint64_t replication,
-                                       std::uint64_t pass) {
-  std::vector<std::string> out(static_cast<std::size_t>(set.num_motions));
+std::vector<std::int64_t> draw_captions(const MotionSet& set, std::uint64_t seed, std::uint64_t replication,
+                                        std::uint64_t pass) {
+  std::vector<std::int64_t> out(static_cast<std::size_t>(set.num_motions), -1);
   if (set.texts.empty()) return out;
   for (std::int64_t i = 0; i < set.num_motions; ++i) {
-    std::vector<const std::string*> options;
-    for (const auto& t : set.texts[i])
-      if (!t.empty()) options.push_back(&t);
+    std::vector<std::int64_t> options;
+    for (std::size_t k = 0; k < set.texts[i].size(); ++k)
+      if (!set.texts[i][k].empty()) options.push_back(static_cast<std::int64_t>(k));
     if (options.empty()) continue;
-    const auto k = below(stream_bits(seed, StreamConsumer::captions, replication, pass, i, 0), options.size());
-    out[i] = *options[k];
+    out[i] = options[below(stream_bits(seed, StreamConsumer::captions, replication, pass, i, 0), options.size())];
   }
   return out;
 }

@@ -24,8 +24,9 @@ std::uint64_t stream_bits(std::uint64_t seed, StreamConsumer consumer, std::uint
 std::vector<Crop> draw_crops(const MotionSet& set, int unit, int min_frames, std::uint64_t seed,
                              std::uint64_t replication, std::uint64_t pass);
 
-// One caption per item, uniform over its non-empty captions ("" when it has none).
-std::vector<std::string> draw_captions(const MotionSet& set, std::uint64_t seed, std::uint64_t replication,
-                                       std::uint64_t pass);
+// One caption per item, uniform over its non-empty captions: the index k into set.texts[i], or -1
+// when the item has none.
+std::vector<std::int64_t> draw_captions(const MotionSet& set, std::uint64_t seed, std::uint64_t replication,
+                                        std::uint64_t pass);
 
 }  // namespace unihm
