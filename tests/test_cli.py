@@ -125,3 +125,47 @@ def test_score_is_deterministic_across_threads(cli, demo_sets, tmp_path):
     other_seed = score_json(cli, demo_sets, tmp_path / "c.json", seed="4")
     assert other_seed != one
     assert "multimodality" in one[1] and "diversity" in one[1]
+
+
+def test_dumped_draws_replay_exactly(cli, demo_sets, tmp_path):
+    """--dump-draws then --replay (with another --seed, which the replay must override) gives the same numbers."""
+    d = demo_sets
+    common = ["score", "--gt", str(d / "test.npz"), "--gen", str(d / "noise_1cm.npz"), "--mm",
+              str(d / "noise_1cm_mm.npz"), "--replications", "3", "--quiet"]
+    r = run(cli, *common, "--seed", "5", "--dump-draws", str(tmp_path / "draws.npz"), "--out", str(tmp_path / "a.json"))
+    assert r.returncode == 0, r.stderr
+    draws = np.load(tmp_path / "draws.npz")
+    assert draws["crop_start_pass0"].shape == (3, 320)
+    assert draws["diversity_first_row1"].shape == (3, 300)
+    assert draws["multimodality_first_row1"].shape == (3, 10)
+    r = run(cli, *common, "--seed", "99", "--replay", str(tmp_path / "draws.npz"), "--out", str(tmp_path / "b.json"))
+    assert r.returncode == 0, r.stderr
+    a = [row["metrics"] for row in json.loads((tmp_path / "a.json").read_text())["rows"]]
+    b = [row["metrics"] for row in json.loads((tmp_path / "b.json").read_text())["rows"]]
+    assert a == b
+    # A replay file that lacks a key is named with the key.
+    arrays = dict(draws)
+    del arrays["crop_start_pass1"]
+    np.savez(tmp_path / "broken.npz", **arrays)
+    r = run(cli, *common, "--replay", str(tmp_path / "broken.npz"), "--out", str(tmp_path / "c.json"))
+    assert r.returncode == 2 and "crop_start_pass1" in r.stderr
+    assert not (tmp_path / "c.json").exists()
+
+
+def test_drivers(cli, demo_sets, tmp_path):
+    d = demo_sets
+    base = ["score", "--gt", str(d / "test.npz"), "--gen", str(d / "noise_1cm.npz"), "--replications", "2", "--quiet"]
+    r = run(cli, *base, "--driver", "t2m-gpt", "--out", str(tmp_path / "p.json"))
+    assert r.returncode == 0, r.stderr
+    paired = json.loads((tmp_path / "p.json").read_text())
+    assert paired["protocol"]["driver"] == "t2m-gpt"
+    # Paired: the ground-truth row is the reference pass itself, so its FID is 0 up to round-off
+    # (singular covariances: see test_fid_near_identical_singular); t2m's separate pass gives ~0.002.
+    assert all(abs(v) < 1e-5 for v in paired["rows"][0]["metrics"]["fid"]["values"])
+    r = run(cli, *base, "--max-generated", "100", "--out", str(tmp_path / "m.json"))
+    assert r.returncode == 0, r.stderr
+    assert "100 motions" in r.stderr  # diversity falls back to 100 pairs, and says so
+    r = run(cli, "score", "--gt", str(d / "test.npz"), "--gen", str(d / "train.npz"), "--driver", "paired",
+            "--replications", "1", "--quiet")
+    assert r.returncode == 2 and "paired" in r.stderr
+    assert run(cli, *base, "--driver", "bogus").returncode == 2

@@ -8,17 +8,32 @@
 #include "evaluator/cli/report_output.hpp"
 #include "evaluator/input_error.hpp"
 #include "evaluator/motion_set.hpp"
+#include "evaluator/protocol_draws.hpp"
 
 namespace unihm::cli {
 
 namespace {
 struct ScoreOptions {
-  std::string gt, features = "kinetic", out, dataset, commit;
+  std::string gt, features = "kinetic", out, dataset, commit, driver = "t2m", replay, dump_draws;
   std::vector<std::string> gen, labels, mm;
   ProtocolSettings protocol;
   bool no_crops = false, quiet = false;
   int decimals = 3;
 };
+
+// The reference scripts' drivers (PROTOCOL.md 1.6) as presets of the two protocol drivers.
+void apply_driver_preset(const std::string& preset, ProtocolSettings& s) {
+  if (preset == "t2m") {
+    s.driver = "t2m";
+  } else if (preset == "mdm") {
+    s.driver = "t2m";
+    if (s.max_generated == 0) s.max_generated = 1024;  // MDM scores 32 batches of 32
+  } else if (preset == "paired" || preset == "t2m-gpt" || preset == "momask" || preset == "mld") {
+    s.driver = "paired";
+  } else {
+    throw InputError("", "--driver", "unknown driver '" + preset + "' (t2m, mdm, t2m-gpt, momask, mld, paired)");
+  }
+}
 
 int run_score(const ScoreOptions& o) {
   if (!o.labels.empty() && o.labels.size() != o.gen.size())
@@ -41,10 +56,16 @@ int run_score(const ScoreOptions& o) {
   }
   ProtocolSettings settings = o.protocol;
   settings.random_crops = !o.no_crops;
+  apply_driver_preset(o.driver, settings);
+  std::unique_ptr<ProtocolDraws> draws =
+      o.replay.empty() ? make_stream_draws(settings.seed) : make_replay_draws(o.replay, settings.replications);
+  RecordingDraws recorder(std::move(draws), settings.replications);
   ProgressBar bar(!o.quiet);
-  const ScoreReport report = run_protocol(gt, models, *extractor, settings,
-                                          [&](int d, int t, const std::string& w) { bar.update(d, t, w); });
+  ScoreReport report = run_protocol(gt, models, *extractor, settings,
+                                    [&](int d, int t, const std::string& w) { bar.update(d, t, w); }, &recorder);
   bar.update(0, 0, "");
+  report.driver = o.driver;
+  if (!o.dump_draws.empty()) recorder.write(o.dump_draws);
   emit_report(report, labels, o.out, o.decimals);
   return 0;
 }
@@ -76,6 +97,17 @@ void add_score_command(CLI::App& app, Action& action) {
   cmd->add_option("--diversity-times", o->protocol.diversity_times, "diversity pairs")->capture_default_str();
   cmd->add_option("--mm-times", o->protocol.multimodality_times, "multimodality pairs per prompt")
       ->capture_default_str();
+  cmd->add_option("--driver", o->driver,
+                  "reference driver: t2m (separate ground-truth pass), mdm (t2m + first 1024 generated items), "
+                  "t2m-gpt | momask | mld | paired (each generated item paired with its ground-truth item's crop "
+                  "pass and caption)")
+      ->capture_default_str();
+  cmd->add_option("--max-generated", o->protocol.max_generated, "score only the first N generated items (0: all)")
+      ->capture_default_str();
+  cmd->add_option("--replay", o->replay,
+                  "read crops, caption choices and diversity/multimodality pairs from this .npz instead of drawing "
+                  "them (README: 'Replaying a reference run')");
+  cmd->add_option("--dump-draws", o->dump_draws, "write every choice this run made to this .npz (replay format)");
   cmd->add_flag("--no-crops", o->no_crops, "embed whole motions instead of the protocol's random crops");
   cmd->add_option("--dataset", o->dataset, "dataset label for the results file");
   cmd->add_option("--commit", o->commit, "git commit of the scored model, recorded in the results");
