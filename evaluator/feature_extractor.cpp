@@ -11,9 +11,9 @@ RowMatrixF FeatureExtractor::embed_texts(const std::vector<std::string>&) const 
   throw std::logic_error(name() + " does not embed text");
 }
 
-std::vector<Crop> full_length_crops(const MotionSet& set) {
-  std::vector<Crop> crops(static_cast<std::size_t>(set.num_motions));
-  for (std::int64_t i = 0; i < set.num_motions; ++i) crops[i] = {0, set.lengths[i]};
+std::vector<Crop> full_length_crops(const std::vector<std::int64_t>& lengths) {
+  std::vector<Crop> crops(lengths.size());
+  for (std::size_t i = 0; i < lengths.size(); ++i) crops[i] = {0, lengths[i]};
   return crops;
 }
 
@@ -29,7 +29,7 @@ RowMatrixF WeightFreeExtractor::raw_features(const MotionSet& set, const std::ve
 }
 
 void WeightFreeExtractor::fit(const MotionSet& ground_truth) {
-  const RowMatrixF f = raw_features(ground_truth, full_length_crops(ground_truth));
+  const RowMatrixF f = raw_features(ground_truth, full_length_crops(ground_truth.lengths));
   const Eigen::MatrixXd fd = f.cast<double>();
   const Eigen::RowVectorXd mean = fd.colwise().mean();
   const Eigen::RowVectorXd var = (fd.rowwise() - mean).array().square().colwise().mean();

@@ -25,6 +25,8 @@ class FeatureExtractor {
   virtual std::string weights_file() const { return ""; }  // "" for weight-free features
   virtual int embedding_dim() const = 0;
   virtual int min_frames() const = 0;  // shortest crop it can embed
+  // Frames item i offers for cropping (features derived from joints have one frame fewer).
+  virtual std::vector<std::int64_t> embeddable_lengths(const MotionSet& set) const { return set.lengths; }
   // Fixes what depends on the ground truth (e.g. standardisation) once, before any embedding.
   virtual void fit(const MotionSet& ground_truth) {}
   // Row i embeds crops[i] of motion i, in input order. Must be deterministic and thread-safe.
@@ -56,7 +58,7 @@ class WeightFreeExtractor : public FeatureExtractor {
 // "kinetic" | "geometric" | path of an evaluator weight file. Throws InputError for what it can't load.
 std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec);
 
-// Every motion whole: crop i = [0, lengths[i]).
-std::vector<Crop> full_length_crops(const MotionSet& set);
+// Every item whole: crop i = [0, lengths[i]).
+std::vector<Crop> full_length_crops(const std::vector<std::int64_t>& lengths);
 
 }  // namespace unihm

@@ -47,11 +47,12 @@ std::string set_label(const MotionSet& set, const std::string& fallback) {
   return set.source.empty() ? fallback : set.source;
 }
 
-void check_croppable(const MotionSet& set, const std::string& label, int min_frames) {
+void check_croppable(const MotionSet& set, const std::string& label, const FeatureExtractor& fx, int min_frames) {
+  const auto lengths = fx.embeddable_lengths(set);
   for (std::int64_t i = 0; i < set.num_motions; ++i)
-    if (set.lengths[i] < min_frames)
+    if (lengths[i] < min_frames)
       throw InputError(set_label(set, label), "lengths",
-                       fmt::format("length {} is below the {} frames the features need", set.lengths[i],
+                       fmt::format("{} frames to embed, below the {} frames the features need", lengths[i],
                                    min_frames),
                        i);
 }
@@ -103,8 +104,10 @@ struct Replication {
 };
 
 RowMatrixF embed_pass(const Replication& r, const MotionSet& set, std::uint64_t pass) {
-  const auto crops = r.settings.random_crops ? r.draws.crops(set, r.rep, pass, r.settings.crop_unit, r.fx.min_frames())
-                                             : full_length_crops(set);
+  const auto lengths = r.fx.embeddable_lengths(set);
+  const auto crops = r.settings.random_crops
+                         ? r.draws.crops(lengths, r.rep, pass, r.settings.crop_unit, r.fx.min_frames())
+                         : full_length_crops(lengths);
   return r.fx.embed_motions(set, crops);
 }
 
@@ -207,10 +210,10 @@ std::vector<Row> make_rows(const MotionSet& gt, const std::vector<ModelInput>& m
                        fmt::format("the paired driver reads generated item i with ground-truth item i's caption: "
                                    "{} generated items for {} ground-truth items",
                                    row.motions->num_motions, gt.num_motions));
-    check_croppable(*row.motions, row.label, min_frames);
+    check_croppable(*row.motions, row.label, fx, min_frames);
     row.diversity_times = diversity_times_for(row.motions->num_motions, s.diversity_times, row.label, warnings);
     if (row.mm_motions) {
-      check_croppable(*row.mm_motions, row.label, min_frames);
+      check_croppable(*row.mm_motions, row.label, fx, min_frames);
       row.mm_layout = multimodality_layout(*row.mm_motions, row.label, s.multimodality_times);
     }
     if (row.motions->fps != gt.fps)
@@ -240,7 +243,7 @@ ScoreReport run_protocol(const MotionSet& gt, const std::vector<ModelInput>& mod
   report.driver = s.driver;
   report.features = fx.name();
   report.weights_file = fx.weights_file();
-  check_croppable(gt, "ground truth", std::max(fx.min_frames(), s.crop_unit));
+  check_croppable(gt, "ground truth", fx, std::max(fx.min_frames(), s.crop_unit));
   std::vector<Row> rows = make_rows(gt, models, fx, s, report.warnings);
   fx.fit(gt);
 

@@ -12,8 +12,9 @@ namespace {
 class StreamDraws : public ProtocolDraws {
  public:
   explicit StreamDraws(std::uint32_t seed) : seed_(seed), rng_(seed) {}
-  std::vector<Crop> crops(const MotionSet& set, int rep, std::uint64_t pass, int unit, int min_frames) override {
-    return draw_crops(set, unit, min_frames, seed_, rep, pass);
+  std::vector<Crop> crops(const std::vector<std::int64_t>& lengths, int rep, std::uint64_t pass, int unit,
+                          int min_frames) override {
+    return draw_crops(lengths, unit, min_frames, seed_, rep, pass);
   }
   std::vector<std::int64_t> captions(const MotionSet& set, int rep, std::uint64_t pass) override {
     return draw_captions(set, seed_, rep, pass);
@@ -37,15 +38,17 @@ class ReplayDraws : public ProtocolDraws {
   ReplayDraws(std::string path, int replications)
       : path_(std::move(path)), archive_(load_npz(path_)), replications_(replications) {}
 
-  std::vector<Crop> crops(const MotionSet& set, int rep, std::uint64_t pass, int, int) override {
-    const auto starts = row(fmt::format("crop_start_pass{}", pass), rep, set.num_motions);
-    const auto lengths = row(fmt::format("crop_length_pass{}", pass), rep, set.num_motions);
+  std::vector<Crop> crops(const std::vector<std::int64_t>& available, int rep, std::uint64_t pass, int,
+                          int) override {
+    const auto n = static_cast<std::int64_t>(available.size());
+    const auto starts = row(fmt::format("crop_start_pass{}", pass), rep, n);
+    const auto lengths = row(fmt::format("crop_length_pass{}", pass), rep, n);
     std::vector<Crop> out(starts.size());
     for (std::size_t i = 0; i < out.size(); ++i) {
-      if (starts[i] < 0 || lengths[i] < 1 || starts[i] + lengths[i] > set.lengths[i])
+      if (starts[i] < 0 || lengths[i] < 1 || starts[i] + lengths[i] > available[i])
         throw InputError(path_, fmt::format("crop_start_pass{}", pass),
                          fmt::format("replication {}: crop [{}, {}) does not fit length {}", rep, starts[i],
-                                     starts[i] + lengths[i], set.lengths[i]),
+                                     starts[i] + lengths[i], available[i]),
                          static_cast<std::int64_t>(i));
       out[i] = {starts[i], lengths[i]};
     }
@@ -94,16 +97,16 @@ void RecordingDraws::keep(const std::string& key, int rep, const std::vector<std
   per_rep[static_cast<std::size_t>(rep)] = values;
 }
 
-std::vector<Crop> RecordingDraws::crops(const MotionSet& set, int rep, std::uint64_t pass, int unit,
-                                        int min_frames) {
-  auto c = inner_->crops(set, rep, pass, unit, min_frames);
-  std::vector<std::int64_t> starts, lengths;
+std::vector<Crop> RecordingDraws::crops(const std::vector<std::int64_t>& lengths, int rep, std::uint64_t pass,
+                                        int unit, int min_frames) {
+  auto c = inner_->crops(lengths, rep, pass, unit, min_frames);
+  std::vector<std::int64_t> starts, sizes;
   for (const auto& crop : c) {
     starts.push_back(crop.start);
-    lengths.push_back(crop.length);
+    sizes.push_back(crop.length);
   }
   keep(fmt::format("crop_start_pass{}", pass), rep, starts);
-  keep(fmt::format("crop_length_pass{}", pass), rep, lengths);
+  keep(fmt::format("crop_length_pass{}", pass), rep, sizes);
   return c;
 }
 

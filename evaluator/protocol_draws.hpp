@@ -26,7 +26,9 @@ using IndexPairs = std::pair<std::vector<std::int64_t>, std::vector<std::int64_t
 class ProtocolDraws {
  public:
   virtual ~ProtocolDraws() = default;
-  virtual std::vector<Crop> crops(const MotionSet& set, int rep, std::uint64_t pass, int unit, int min_frames) = 0;
+  // lengths: the frames each item offers the extractor (FeatureExtractor::embeddable_lengths).
+  virtual std::vector<Crop> crops(const std::vector<std::int64_t>& lengths, int rep, std::uint64_t pass, int unit,
+                                  int min_frames) = 0;
   virtual std::vector<std::int64_t> captions(const MotionSet& set, int rep, std::uint64_t pass) = 0;
   // Pairs for diversity (n rows) or multimodality (n repeats), drawn in protocol order.
   virtual IndexPairs diversity_pairs(std::int64_t n, int times, int rep, std::size_t row) = 0;
@@ -42,7 +44,8 @@ class RecordingDraws : public ProtocolDraws {
  public:
   explicit RecordingDraws(std::unique_ptr<ProtocolDraws> inner, int replications)
       : inner_(std::move(inner)), replications_(replications) {}
-  std::vector<Crop> crops(const MotionSet& set, int rep, std::uint64_t pass, int unit, int min_frames) override;
+  std::vector<Crop> crops(const std::vector<std::int64_t>& lengths, int rep, std::uint64_t pass, int unit,
+                          int min_frames) override;
   std::vector<std::int64_t> captions(const MotionSet& set, int rep, std::uint64_t pass) override;
   IndexPairs diversity_pairs(std::int64_t n, int times, int rep, std::size_t row) override;
   IndexPairs multimodality_pairs(std::int64_t n, int times, int rep, std::size_t row) override;

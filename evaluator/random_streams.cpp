@@ -25,11 +25,11 @@ std::uint64_t stream_bits(std::uint64_t seed, StreamConsumer consumer, std::uint
   return h;
 }
 
-std::vector<Crop> draw_crops(const MotionSet& set, int unit, int min_frames, std::uint64_t seed,
-                             std::uint64_t replication, std::uint64_t pass) {
-  std::vector<Crop> crops(static_cast<std::size_t>(set.num_motions));
-  for (std::int64_t i = 0; i < set.num_motions; ++i) {
-    const std::int64_t t = set.lengths[i];
+std::vector<Crop> draw_crops(const std::vector<std::int64_t>& lengths, int unit, int min_frames,
+                             std::uint64_t seed, std::uint64_t replication, std::uint64_t pass) {
+  std::vector<Crop> crops(lengths.size());
+  for (std::size_t i = 0; i < lengths.size(); ++i) {
+    const std::int64_t t = lengths[i];
     std::int64_t len = unit * (t / unit);
     const bool shorter = below(stream_bits(seed, StreamConsumer::crops, replication, pass, i, 0), 3) == 0;
     if (shorter && len - unit >= min_frames) len -= unit;

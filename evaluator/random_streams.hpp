@@ -21,8 +21,8 @@ std::uint64_t stream_bits(std::uint64_t seed, StreamConsumer consumer, std::uint
 // Guo et al.'s crop per item (PROTOCOL.md 1.7): with probability 1/3 one unit shorter,
 // L = unit*floor(T/unit) or unit*(floor(T/unit)-1), then a uniform offset in [0, T-L].
 // The shorter option is skipped when it would fall below min_frames.
-std::vector<Crop> draw_crops(const MotionSet& set, int unit, int min_frames, std::uint64_t seed,
-                             std::uint64_t replication, std::uint64_t pass);
+std::vector<Crop> draw_crops(const std::vector<std::int64_t>& lengths, int unit, int min_frames,
+                             std::uint64_t seed, std::uint64_t replication, std::uint64_t pass);
 
 // One caption per item, uniform over its non-empty captions: the index k into set.texts[i], or -1
 // when the item has none.

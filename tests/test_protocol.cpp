@@ -34,9 +34,9 @@ MotionSet random_walks(std::int64_t n, std::int64_t t, std::uint32_t seed, float
 
 TEST_CASE("crops follow Guo et al.'s rule and are reproducible", "[protocol]") {
   const MotionSet s = random_walks(600, 196, 1);
-  const auto a = draw_crops(s, 4, 3, 7, 0, 1);
-  const auto b = draw_crops(s, 4, 3, 7, 0, 1);
-  const auto other_rep = draw_crops(s, 4, 3, 7, 1, 1);
+  const auto a = draw_crops(s.lengths, 4, 3, 7, 0, 1);
+  const auto b = draw_crops(s.lengths, 4, 3, 7, 0, 1);
+  const auto other_rep = draw_crops(s.lengths, 4, 3, 7, 1, 1);
   int shorter = 0, differ = 0;
   for (std::int64_t i = 0; i < s.num_motions; ++i) {
     const std::int64_t full = 4 * (s.lengths[i] / 4);
