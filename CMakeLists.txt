@@ -30,11 +30,11 @@ find_package(libzip REQUIRED)
 set(UNIHM_EIGEN_DEFS EIGEN_DONT_PARALLELIZE)
 
 # Floor 1: pure metric math.
-file(GLOB UNIHM_METRICS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/metrics/*.cpp)
+file(GLOB UNIHM_METRICS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/metrics/*.cpp ${PROJECT_SOURCE_DIR}/model/*.cpp)
 add_library(unihm_metrics STATIC ${UNIHM_METRICS_SRC})
 target_include_directories(unihm_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(unihm_metrics PUBLIC ${UNIHM_EIGEN_DEFS})
-target_link_libraries(unihm_metrics PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_link_libraries(unihm_metrics PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
 
 # Floor 2: the evaluator core (data model, files, features, protocol) and reports.
 file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS

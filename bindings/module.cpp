@@ -7,5 +7,8 @@ PYBIND11_MODULE(unihm_eval, m) {
   unihm::bindings::bind_metrics(m);
   unihm::bindings::bind_io(m);
   unihm::bindings::bind_features(m);
+  unihm::bindings::bind_humanml3d(m);
+  unihm::bindings::bind_evaluator(m);
+  unihm::bindings::bind_text(m);
   unihm::bindings::bind_protocol(m);
 }

@@ -5,6 +5,7 @@
 
 #include "evaluator/cli/commands.hpp"
 #include "evaluator/input_error.hpp"
+#include "model/safetensors.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -31,6 +32,9 @@ int main(int argc, char** argv) {
   try {
     return action();
   } catch (const unihm::InputError& e) {
+    fmt::print(stderr, "unihm-eval: error: {}\n", e.what());
+    return 2;
+  } catch (const unihm::WeightFileError& e) {
     fmt::print(stderr, "unihm-eval: error: {}\n", e.what());
     return 2;
   } catch (const std::invalid_argument& e) {
