@@ -41,7 +41,8 @@ file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS
   ${PROJECT_SOURCE_DIR}/evaluator/*.cpp ${PROJECT_SOURCE_DIR}/evaluator/synthetic/*.cpp
   ${PROJECT_SOURCE_DIR}/reports/*.cpp)
 add_library(unihm_evaluator STATIC ${UNIHM_EVALUATOR_SRC})
-target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSION}"
+  PRIVATE UNIHM_EMBEDDED_EVALUATOR="${PROJECT_SOURCE_DIR}/evaluator/weights/synthetic_t2m_evaluator.safetensors")
 target_link_libraries(unihm_evaluator PUBLIC unihm_metrics fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
 
 # Floor 4: the command-line face.

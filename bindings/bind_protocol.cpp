@@ -29,7 +29,8 @@ std::string label_of(const py::handle& value, const std::string& fallback) {
 py::object score(const py::handle& ground_truth, const py::list& generated, py::object labels,
                  py::object multimodality, const std::string& features, int replications, std::uint32_t seed,
                  int batch_size, int diversity_times, int multimodality_times, bool random_crops,
-                 const std::string& dataset, const std::string& commit) {
+                 const std::string& dataset, const std::string& commit, const std::string& driver,
+                 std::int64_t max_generated, const std::string& glove_vectors, const std::string& glove_words) {
   const MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
   std::vector<MotionSet> gens, mms(generated.size());
   RunLabels run{dataset, commit, label_of(ground_truth, "<dict>"), {}, {}};
@@ -54,11 +55,15 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   s.diversity_times = diversity_times;
   s.multimodality_times = multimodality_times;
   s.random_crops = random_crops;
+  s.max_generated = max_generated;
+  apply_driver_preset(driver, s);
   std::string text;
   {
     py::gil_scoped_release release;
-    auto extractor = make_feature_extractor(features);
-    text = results_to_json(run_protocol(gt, models, *extractor, s), run).dump();
+    auto extractor = make_feature_extractor(features, glove_vectors, glove_words);
+    ScoreReport report = run_protocol(gt, models, *extractor, s);
+    report.driver = driver;
+    text = results_to_json(report, run).dump();
   }
   return py::module_::import("json").attr("loads")(text);
 }
@@ -87,7 +92,8 @@ void bind_protocol(py::module_& m) {
         py::arg("multimodality") = py::none(), py::arg("features") = "kinetic", py::arg("replications") = 20,
         py::arg("seed") = 0, py::arg("batch_size") = 32, py::arg("diversity_times") = 300,
         py::arg("multimodality_times") = 10, py::arg("random_crops") = true, py::arg("dataset") = "",
-        py::arg("commit") = "",
+        py::arg("commit") = "", py::arg("driver") = "t2m", py::arg("max_generated") = 0,
+        py::arg("glove_vectors") = "", py::arg("glove_words") = "",
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
 load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets

@@ -1,9 +1,11 @@
 #include "evaluator/feature_extractor.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 #include "evaluator/input_error.hpp"
+#include "evaluator/learned_extractor.hpp"
 
 namespace unihm {
 
@@ -45,14 +47,19 @@ RowMatrixF WeightFreeExtractor::embed_motions(const MotionSet& set, const std::v
   return f;
 }
 
-std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec) {
+std::string embedded_evaluator_path() {
+  if (const char* env = std::getenv("UNIHM_EMBEDDED_EVALUATOR")) return env;
+  return UNIHM_EMBEDDED_EVALUATOR;
+}
+
+std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec, const std::string& glove_vectors,
+                                                         const std::string& glove_words) {
   if (spec == "kinetic") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::kinetic);
   if (spec == "geometric") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::geometric);
-  if (!std::filesystem::exists(spec))
-    throw InputError(spec, "", "no such evaluator file (and not one of: kinetic, geometric)");
-  throw InputError(spec, "",
-                   "learned evaluator weights are not supported by this version yet; use "
-                   "--features kinetic or --features geometric");
+  const std::string path = spec == "embedded" ? embedded_evaluator_path() : spec;
+  if (!std::filesystem::exists(path))
+    throw InputError(path, "", "no such evaluator file (and not one of: kinetic, geometric, embedded)");
+  return std::make_unique<LearnedExtractor>(LearnedExtractorOptions{path, glove_vectors, glove_words});
 }
 
 }  // namespace unihm

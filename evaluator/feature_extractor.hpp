@@ -55,8 +55,13 @@ class WeightFreeExtractor : public FeatureExtractor {
   Eigen::RowVectorXf mean_, inv_std_;
 };
 
-// "kinetic" | "geometric" | path of an evaluator weight file. Throws InputError for what it can't load.
-std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec);
+// "kinetic" | "geometric" | "embedded" (the synthetic benchmark's trained evaluator) | path of an
+// evaluator weight file (with optional GloVe files for its text side). Throws InputError for what it
+// can't load.
+std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec, const std::string& glove_vectors = "",
+                                                         const std::string& glove_words = "");
+// Where the embedded evaluator's weights are (in the source tree; UNIHM_EMBEDDED_EVALUATOR overrides).
+std::string embedded_evaluator_path();
 
 // Every item whole: crop i = [0, lengths[i]).
 std::vector<Crop> full_length_crops(const std::vector<std::int64_t>& lengths);

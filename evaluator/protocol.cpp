@@ -235,6 +235,20 @@ ScoredRow summarise(const Row& row) {
 
 }  // namespace
 
+// The reference scripts' drivers (PROTOCOL.md 1.6) as presets of the two protocol drivers.
+void apply_driver_preset(const std::string& preset, ProtocolSettings& s) {
+  if (preset == "t2m") {
+    s.driver = "t2m";
+  } else if (preset == "mdm") {
+    s.driver = "t2m";
+    if (s.max_generated == 0) s.max_generated = 1024;  // MDM scores 32 batches of 32
+  } else if (preset == "paired" || preset == "t2m-gpt" || preset == "momask" || preset == "mld") {
+    s.driver = "paired";
+  } else {
+    throw InputError("", "--driver", "unknown driver '" + preset + "' (t2m, mdm, t2m-gpt, momask, mld, paired)");
+  }
+}
+
 ScoreReport run_protocol(const MotionSet& gt, const std::vector<ModelInput>& models, FeatureExtractor& fx,
                          const ProtocolSettings& s, const ProgressFn& progress, ProtocolDraws* draws) {
   if (s.replications < 1) throw InputError("", "--replications", "must be at least 1");

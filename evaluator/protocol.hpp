@@ -31,6 +31,10 @@ struct ProtocolSettings {
   std::int64_t max_generated = 0;  // > 0: score only the first so many generated items (MDM: 1024)
 };
 
+// The reference scripts' drivers (PROTOCOL.md 1.6) as presets of the two protocol drivers: t2m, mdm
+// (t2m with the first 1024 generated items), t2m-gpt / momask / mld / paired. InputError if unknown.
+void apply_driver_preset(const std::string& preset, ProtocolSettings& settings);
+
 struct ModelInput {
   std::string label;
   const MotionSet* motions = nullptr;     // one generation per evaluation item

@@ -43,3 +43,45 @@ def test_score_matches_reference_protocol(sets, kind):
             # 2 x 1.96 / sqrt(n) x 1e-6 x max|v|, so that is its tolerance.
             ci_tol = 2 * 1.96 / np.sqrt(len(values)) * (1e-6 * np.max(np.abs(values)) + atol)
             assert abs(rows[label][name]["ci95"] - ci) <= ci_tol, f"{label} {name}"
+
+
+@pytest.mark.parametrize("driver", ["t2m", "paired"])
+def test_score_with_learned_evaluator_matches_torch_protocol(sets, tmp_path, driver):
+    """The whole protocol with a (small, random) Guo et al. evaluator: unihm_eval.score against
+    reference/protocol.py driving the PyTorch twin, HumanML3D features from the numpy reference,
+    the caption stream and the numpy metrics."""
+    torch = pytest.importorskip("torch", reason="PyTorch (python3-torch) is the evaluator's reference")
+    from reference import safetensors_io
+    from reference import t2m_evaluator_torch as twin
+
+    test, noisy, _ = sets
+    test = {k: (v[:160] if hasattr(v, "shape") and v.shape and k != "fps" else v) for k, v in test.items()}
+    noisy = {k: (v[:160] if hasattr(v, "shape") and v.shape and k != "fps" else v) for k, v in noisy.items()}
+    words = unihm_eval.synthetic_vocabulary([list(t) for t in test["texts"]])
+    rng = np.random.default_rng(3)
+    vectors = rng.normal(0, 1, (len(words), 16)).astype(np.float32)
+    movement, motion, text = twin.make_networks(movement_hidden=32, movement_latent=32, motion_hidden=32,
+                                                word_dim=16, text_hidden=32, embedding_dim=32, seed=5)
+    mean = rng.normal(0, 0.1, 263).astype(np.float32)
+    std = rng.uniform(0.5, 2.0, 263).astype(np.float32)
+    tensors = twin.state_tensors(movement, motion, text)
+    tensors.update({"meta.mean": mean, "meta.std": std, "text_vocab.vectors": vectors})
+    path = tmp_path / "ev.safetensors"
+    safetensors_io.save_file(tensors, str(path), {"text_vocab.words": __import__("json").dumps(words)})
+
+    ours = unihm_eval.score(test, [noisy], labels=["noisy"], features=str(path), replications=2, seed=4,
+                            driver=driver)
+    fx = protocol.LearnedTwin(movement, motion, text, mean, std, vectors, words, unihm_eval.tag_synthetic_caption)
+    ref = protocol.score(test, [("noisy", noisy, None)], replications=2, seed=4, extractor=fx, driver=driver)
+    rows = {row["model"]: row["metrics"] for row in ours["rows"]}
+    for label, metrics in ref.items():
+        assert set(rows[label]) == set(metrics), label
+        for name, (values, _, _) in metrics.items():
+            got = rows[label][name]["values"]
+            if name.startswith("r_precision"):
+                assert got == pytest.approx(values, abs=1e-12), f"{label} {name}"  # identical hit counts
+            else:
+                # Embeddings agree with torch to about 1e-6 (test_t2m_evaluator_parity.py); the metrics
+                # on top of them are asserted at 1e-5 relative (FID, a difference of traces: 1e-4 abs).
+                np.testing.assert_allclose(got, values, rtol=1e-5, atol=1e-4 if name == "fid" else 1e-6,
+                                           err_msg=f"{label} {name}")

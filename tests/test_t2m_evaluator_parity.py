@@ -7,7 +7,6 @@ at a small configuration, written to safetensors, embeddings compared within 1e-
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -140,8 +139,6 @@ def test_text_embeddings_match_torch(networks):
 
 def test_deterministic_across_threads(networks, tmp_path):
     name, cfg, *_, ev = networks
-    if name != "small":
-        pytest.skip("one configuration is enough")
     rng = np.random.default_rng(14)
     lengths = np.array([40, 196, 120, 64] * 4, np.int64)
     x = random_features(rng, len(lengths), 196, cfg["feature_dim"])
@@ -264,29 +261,3 @@ def test_converter_from_fake_checkpoint(tmp_path):
     sl = np.array([3, 22, 10, 7], np.int64)
     w, p = text_batch(rng, 4, 22, SMALL["word_dim"], SMALL["pos_dim"], sl)
     assert np.abs(ev.text_embeddings(w, p, sl) - ref.text_embeddings(text, w, p, sl)).max() < TOL
-
-
-def test_speed_side_by_side(networks):
-    """Not a gate: prints unihm-eval vs torch for 32 motions of 196 frames and 32 sentences."""
-    name, cfg, movement, motion, text, ev = networks
-    if name != "paper":
-        pytest.skip("paper size only")
-    rng = np.random.default_rng(16)
-    lengths = np.full(32, 196, np.int64)
-    x = random_features(rng, 32, 196, 263)
-    sl = rng.integers(3, 23, 32)
-    w, p = text_batch(rng, 32, 22, 300, 15, sl)
-
-    def best(f, repeats=3):
-        ts = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            f()
-            ts.append(time.perf_counter() - t0)
-        return 1e3 * min(ts)
-
-    print(f"\n[speed, torch threads {torch.get_num_threads()}] motion 32x196: "
-          f"unihm {best(lambda: ev.motion_embeddings(x, lengths)):.1f} ms, "
-          f"torch {best(lambda: ref.motion_embeddings(movement, motion, x, lengths)):.1f} ms; "
-          f"text 32: unihm {best(lambda: ev.text_embeddings(w, p, sl)):.2f} ms, "
-          f"torch {best(lambda: ref.text_embeddings(text, w, p, sl)):.2f} ms")

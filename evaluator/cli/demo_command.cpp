@@ -12,7 +12,7 @@ namespace unihm::cli {
 
 namespace {
 struct DemoOptions {
-  std::string out, features = "kinetic", export_dir;
+  std::string out, features = "embedded", export_dir;
   SyntheticOptions synthetic;
   ProtocolSettings protocol;
   std::vector<float> noise_cm{0.1f, 0.2f, 0.5f, 1.0f};
@@ -103,7 +103,10 @@ void add_demo_command(CLI::App& app, Action& action) {
       "Example:\n  unihm-eval demo --out results/demo.json\n"
       "  unihm-eval demo --export sets/   # also write the sets, to try `unihm-eval score` on them");
   cmd->add_option("--out", o->out, "results JSON to write");
-  cmd->add_option("--features", o->features, "'kinetic' or 'geometric'")->capture_default_str();
+  cmd->add_option("--features", o->features,
+                  "'embedded' (the trained synthetic evaluator: fills R-precision and MM Dist), 'kinetic' or "
+                  "'geometric'")
+      ->capture_default_str();
   cmd->add_option("--replications", o->protocol.replications, "protocol replications")->capture_default_str();
   cmd->add_option("--seed", o->protocol.seed, "protocol seed")->capture_default_str();
   cmd->add_option("--benchmark-seed", o->synthetic.seed, "seed of the synthetic generator")->capture_default_str();

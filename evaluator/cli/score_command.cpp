@@ -14,33 +14,20 @@ namespace unihm::cli {
 
 namespace {
 struct ScoreOptions {
-  std::string gt, features = "kinetic", out, dataset, commit, driver = "t2m", replay, dump_draws;
+  std::string gt, features = "kinetic", out, dataset, commit, driver = "t2m", replay, dump_draws, glove_vectors,
+      glove_words;
   std::vector<std::string> gen, labels, mm;
   ProtocolSettings protocol;
   bool no_crops = false, quiet = false;
   int decimals = 3;
 };
 
-// The reference scripts' drivers (PROTOCOL.md 1.6) as presets of the two protocol drivers.
-void apply_driver_preset(const std::string& preset, ProtocolSettings& s) {
-  if (preset == "t2m") {
-    s.driver = "t2m";
-  } else if (preset == "mdm") {
-    s.driver = "t2m";
-    if (s.max_generated == 0) s.max_generated = 1024;  // MDM scores 32 batches of 32
-  } else if (preset == "paired" || preset == "t2m-gpt" || preset == "momask" || preset == "mld") {
-    s.driver = "paired";
-  } else {
-    throw InputError("", "--driver", "unknown driver '" + preset + "' (t2m, mdm, t2m-gpt, momask, mld, paired)");
-  }
-}
-
 int run_score(const ScoreOptions& o) {
   if (!o.labels.empty() && o.labels.size() != o.gen.size())
     throw InputError("", "--label", fmt::format("{} labels for {} --gen files", o.labels.size(), o.gen.size()));
   if (o.mm.size() > o.gen.size())
     throw InputError("", "--mm", fmt::format("{} --mm files for {} --gen files", o.mm.size(), o.gen.size()));
-  auto extractor = make_feature_extractor(o.features);
+  auto extractor = make_feature_extractor(o.features, o.glove_vectors, o.glove_words);
   const MotionSet gt = load_motion_set(o.gt);
   std::vector<MotionSet> gens, mms;
   gens.reserve(o.gen.size());
@@ -87,8 +74,12 @@ void add_score_command(CLI::App& app, Action& action) {
                   "multimodality set per --gen file, in the same order: repeated generations with a 'group' key "
                   "naming the prompt of each motion");
   cmd->add_option("--features", o->features,
-                  "embedding: 'kinetic' or 'geometric' (weight-free features, README documents each dimension)")
+                  "embedding: 'kinetic' or 'geometric' (weight-free features, README documents each dimension), "
+                  "'embedded' (the synthetic benchmark's trained evaluator), or an evaluator .safetensors file "
+                  "(tools/convert_t2m_evaluator.py makes one from finest.tar)")
       ->capture_default_str();
+  cmd->add_option("--glove-vectors", o->glove_vectors, "our_vab_data.npy, for the evaluator's text side");
+  cmd->add_option("--glove-words", o->glove_words, "the GloVe word list as text, one word per line (README)");
   cmd->add_option("--replications", o->protocol.replications, "protocol replications")->capture_default_str();
   cmd->add_option("--seed", o->protocol.seed, "seed of every random stream (crops, captions, pairs)")
       ->capture_default_str();

@@ -40,6 +40,21 @@ def below(bits, n):
 
 
 CROPS = 1
+CAPTIONS = 2
+
+
+def draw_captions(texts, seed, replication, pass_):
+    """Index of one non-empty caption per item, uniform; -1 where an item has none."""
+    texts = np.asarray(texts)
+    if texts.ndim == 1:
+        texts = texts[:, None]
+    bits = stream_bits(seed, CAPTIONS, replication, pass_, np.arange(len(texts)), 0)
+    out = np.full(len(texts), -1, np.int64)
+    for i, row in enumerate(texts):
+        options = [k for k, t in enumerate(row) if t]
+        if options:
+            out[i] = options[int(below(bits[i:i + 1], len(options))[0])]
+    return out
 
 
 def draw_crops(lengths, seed, replication, pass_, unit=4, min_frames=3):
@@ -53,6 +68,11 @@ def draw_crops(lengths, seed, replication, pass_, unit=4, min_frames=3):
 
 class WeightFree:
     """Features of each crop, standardised by the ground truth's whole-motion mean and std."""
+    min_frames = 3
+    embed_texts = None
+
+    def lengths(self, s):
+        return s["lengths"]
 
     def __init__(self, kind, gt):
         raw = self.raw(gt, np.zeros(len(gt["lengths"]), np.int64), gt["lengths"])
@@ -84,26 +104,83 @@ def _grouped(mm, emb):
     return emb[order].reshape(s, len(order) // s, emb.shape[1])
 
 
-def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10):
+class LearnedTwin:
+    """The Guo et al. evaluator through the PyTorch twin: HumanML3D features of the joints (numpy
+    reference), normalised, cropped, zero-padded to 196; captions tokenised and vectorised."""
+    min_frames = 4
+
+    def __init__(self, movement, motion, text, mean, std, vectors, words, tag):
+        from reference import word_vectorizer
+        self.nets = (movement, motion, text)
+        self.mean, self.std = mean, std
+        self.vectorizer = word_vectorizer.WordVectorizer(vectors, list(words))
+        self.tag = tag  # caption -> [(word, pos)]: the synthetic tagger (tokenisation, not a metric)
+        self.cache = {}
+
+    def lengths(self, s):
+        return s["lengths"] - 1  # features from joints have one frame fewer
+
+    def features(self, s):
+        key = id(s)
+        if key not in self.cache:
+            from reference import humanml3d
+            self.cache[key] = [(humanml3d.features_from_joints(s["joints"][i, :n]) - self.mean) / self.std
+                               for i, n in enumerate(s["lengths"])]
+        return self.cache[key]
+
+    def embed(self, s, start, length):
+        from reference import t2m_evaluator_torch as twin
+        feats = self.features(s)
+        batch = np.zeros((len(start), 196, len(self.mean)), np.float32)
+        for i, (a, n) in enumerate(zip(start, length)):
+            batch[i, :n] = feats[i][a:a + n]
+        return twin.motion_embeddings(self.nets[0], self.nets[1], batch, np.asarray(length))
+
+    def embed_texts(self, captions):
+        from reference import t2m_evaluator_torch as twin
+        tokens = [[f"{w}/{p}" for w, p in self.tag(c)] for c in captions]
+        w, p, lens = self.vectorizer.batch(tokens)
+        return twin.text_embeddings(self.nets[2], w, p, lens)
+
+
+def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10, extractor=None, driver="t2m"):
     """models: list of (label, set, mm_set or None); sets are dicts as unihm_eval.load_motion_set returns.
+    extractor: a LearnedTwin, or None for the weight-free `kind`. driver: "t2m" or "paired".
     Returns {label: {metric: (values, mean, ci95)}} with the ground-truth row first."""
-    fx = WeightFree.__new__(WeightFree)
-    fx.kind = kind
-    WeightFree.__init__(fx, kind, gt)
+    fx = extractor
+    if fx is None:
+        fx = WeightFree.__new__(WeightFree)
+        fx.kind = kind
+        WeightFree.__init__(fx, kind, gt)
     rows = [("ground truth", gt, None)] + list(models)
     values = {label: {} for label, _, _ in rows}
 
     def embed(s, rep, pass_):
-        start, length = draw_crops(s["lengths"], seed, rep, pass_)
+        start, length = draw_crops(fx.lengths(s), seed, rep, pass_, min_frames=fx.min_frames)
         return fx.embed(s, start, length)
+
+    def retrieval(label, emb, texts, choice):
+        captions = [texts[i][k] if k >= 0 else "" for i, k in enumerate(choice)]
+        r, match = t2m.r_precision_and_matching(fx.embed_texts(captions), emb)
+        values[label].setdefault("matching_score", []).append(match)
+        for k in range(3):
+            values[label].setdefault(f"r_precision_top{k + 1}", []).append(r[k])
 
     np.random.seed(seed)
     for rep in range(replications):
-        ref_mu, ref_sigma = t2m.calculate_activation_statistics(embed(gt, rep, 0))
-        embeddings = []
+        embeddings = [embed(gt, rep, 1)]
+        reference = embeddings[0] if driver == "paired" else embed(gt, rep, 0)
+        ref_mu, ref_sigma = t2m.calculate_activation_statistics(reference)
+        gt_choice = draw_captions(gt["texts"], seed, rep, 1) if fx.embed_texts and "texts" in gt else None
         for k, (label, s, _) in enumerate(rows):
-            emb = embed(s, rep, 1 + 2 * k)
-            embeddings.append(emb)
+            emb = embeddings[0] if k == 0 else embed(s, rep, 1 + 2 * k)
+            if k > 0:
+                embeddings.append(emb)
+            if fx.embed_texts:
+                if k == 0 or driver == "paired":
+                    retrieval(label, emb, np.atleast_2d(gt["texts"].T).T, gt_choice)
+                elif "texts" in s:
+                    retrieval(label, emb, np.atleast_2d(s["texts"].T).T, draw_captions(s["texts"], seed, rep, 1 + 2 * k))
             mu, sigma = t2m.calculate_activation_statistics(emb)
             values[label].setdefault("fid", []).append(t2m.calculate_frechet_distance(ref_mu, ref_sigma, mu, sigma))
         for (label, s, _), emb in zip(rows, embeddings):

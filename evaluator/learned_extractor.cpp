@@ -1,0 +1,144 @@
+#include "evaluator/learned_extractor.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <unordered_set>
+#include <nlohmann/json.hpp>
+
+#include "evaluator/humanml3d.hpp"
+#include "evaluator/input_error.hpp"
+#include "evaluator/synthetic/caption_tagger.hpp"
+#include "model/safetensors.hpp"
+
+namespace unihm {
+
+namespace {
+// A vocabulary stored in the evaluator file: text_vocab.vectors (V, D) and the words as a JSON list in
+// the metadata key text_vocab.words (the embedded evaluator carries its own, GloVe-free).
+std::optional<WordVectorizer> vocabulary_in_file(const std::string& path) {
+  const SafetensorsFile file = SafetensorsFile::open(path);
+  auto words = file.metadata().find("text_vocab.words");
+  if (!file.has("text_vocab.vectors") || words == file.metadata().end()) return std::nullopt;
+  const auto& info = file.require_rank("text_vocab.vectors", 2);
+  auto list = nlohmann::json::parse(words->second).get<std::vector<std::string>>();
+  if (static_cast<std::int64_t>(list.size()) != info.shape[0])
+    throw WeightFileError(path, "text_vocab.vectors", "row count differs from the words in the metadata");
+  return WordVectorizer(file.to_float32("text_vocab.vectors"), static_cast<int>(info.shape[1]), std::move(list));
+}
+}  // namespace
+
+std::vector<CaptionToken> caption_tokens(const std::string& caption) {
+  if (caption.find('#') != std::string::npos) return parse_caption_line(caption).tokens;
+  return synthetic::tag_caption(caption);
+}
+
+LearnedExtractor::LearnedExtractor(const LearnedExtractorOptions& o) : evaluator_(T2MEvaluator::load(o.weights)) {
+  if (!evaluator_.has_normalization())
+    throw InputError(o.weights, "meta.mean",
+                     "the evaluator file has no normalisation statistics: convert it with "
+                     "tools/convert_t2m_evaluator.py --mean t2m_mean.npy --std t2m_std.npy");
+  if (!o.glove_vectors.empty() || !o.glove_words.empty()) {
+    if (o.glove_vectors.empty() || o.glove_words.empty())
+      throw InputError("", "--glove-vectors", "give both --glove-vectors and --glove-words");
+    vectorizer_ = WordVectorizer::load(o.glove_vectors, o.glove_words);
+  } else {
+    vectorizer_ = vocabulary_in_file(o.weights);
+  }
+  if (vectorizer_ && vectorizer_->dim() != evaluator_.word_dim())
+    throw InputError(o.weights, "text_encoder.input_emb.weight",
+                     fmt::format("word vectors have {} dims but the text encoder takes {}", vectorizer_->dim(),
+                                 evaluator_.word_dim()));
+}
+
+const LearnedExtractor::SetFeatures& LearnedExtractor::features_of(const MotionSet& set) const {
+  auto it = features_.find(&set);
+  if (it != features_.end()) return it->second;
+  const int d = evaluator_.feature_dim();
+  SetFeatures f;
+  auto given = set.extras.find("features");
+  if (given != set.extras.end() && given->second.shape.size() == 3 && given->second.shape[2] == d) {
+    f.frames = set.max_frames;
+    f.values = given->second.to_float32();
+    f.lengths = set.lengths;
+  } else {
+    if (d != humanml3d_feature_dim(kNumJoints))
+      throw InputError(set.source, "features",
+                       fmt::format("the evaluator takes {}-d features; give them as 'features' (N, T, {})", d, d));
+    f.frames = set.max_frames - 1;  // features from joints have one frame fewer
+    f.values.assign(static_cast<std::size_t>(set.num_motions * f.frames * d), 0.0f);
+    features_from_joints_batch(set.joints.data(), set.num_motions, static_cast<int>(set.max_frames),
+                               set.lengths.data(), f.values.data());
+    f.lengths = set.lengths;
+    for (auto& l : f.lengths) l -= 1;
+  }
+  const auto& mean = evaluator_.mean();
+  const auto& std = evaluator_.std();
+  for (std::size_t k = 0; k < f.values.size(); ++k) f.values[k] = (f.values[k] - mean[k % d]) / std[k % d];
+  return features_.emplace(&set, std::move(f)).first->second;
+}
+
+std::vector<std::int64_t> LearnedExtractor::embeddable_lengths(const MotionSet& set) const {
+  return features_of(set).lengths;
+}
+
+RowMatrixF LearnedExtractor::embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const {
+  const SetFeatures& f = features_of(set);
+  const int d = evaluator_.feature_dim();
+  std::vector<std::int64_t> missing;
+  std::int64_t longest = 0;
+  for (std::size_t i = 0; i < crops.size(); ++i)
+    if (!motion_cache_.count({&set, i, crops[i].start, crops[i].length})) {
+      missing.push_back(static_cast<std::int64_t>(i));
+      longest = std::max(longest, crops[i].length);
+    }
+  if (!missing.empty()) {
+    std::vector<float> batch(static_cast<std::size_t>(missing.size() * longest * d), 0.0f);
+    std::vector<std::int64_t> lengths;
+    for (std::size_t m = 0; m < missing.size(); ++m) {
+      const Crop& c = crops[missing[m]];
+      const float* src = f.values.data() + (missing[m] * f.frames + c.start) * d;
+      std::copy(src, src + c.length * d, batch.data() + m * longest * d);
+      lengths.push_back(c.length);
+    }
+    const RowMatrixF emb = evaluator_.motion_embeddings(batch.data(), static_cast<std::int64_t>(missing.size()),
+                                                        longest, lengths, std::max<std::int64_t>(196, longest));
+    for (std::size_t m = 0; m < missing.size(); ++m) {
+      const Crop& c = crops[missing[m]];
+      motion_cache_[{&set, missing[m], c.start, c.length}] = emb.row(static_cast<Eigen::Index>(m));
+    }
+  }
+  RowMatrixF out(static_cast<Eigen::Index>(crops.size()), embedding_dim());
+  for (std::size_t i = 0; i < crops.size(); ++i)
+    out.row(static_cast<Eigen::Index>(i)) = motion_cache_.at({&set, i, crops[i].start, crops[i].length});
+  return out;
+}
+
+RowMatrixF LearnedExtractor::embed_texts(const std::vector<std::string>& captions) const {
+  if (!vectorizer_) throw std::logic_error("this evaluator has no vocabulary: give --glove-vectors/--glove-words");
+  std::vector<std::string> missing;
+  std::unordered_set<std::string> queued;
+  std::vector<std::vector<CaptionToken>> tokens;
+  for (const auto& c : captions)
+    if (!text_cache_.count(c) && queued.insert(c).second) {
+      missing.push_back(c);
+      tokens.push_back(caption_tokens(c));
+    }
+  if (!missing.empty()) {
+    const EncodedSentences enc = vectorizer_->encode_batch(tokens);
+    const RowMatrixF emb = evaluator_.text_embeddings(enc.word_vectors.data(), enc.pos_onehot.data(), enc.n,
+                                                      enc.slots, enc.sent_lengths);
+    for (std::size_t m = 0; m < missing.size(); ++m) text_cache_[missing[m]] = emb.row(static_cast<Eigen::Index>(m));
+  }
+  RowMatrixF out(static_cast<Eigen::Index>(captions.size()), embedding_dim());
+  for (std::size_t i = 0; i < captions.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = text_cache_.at(captions[i]);
+  return out;
+}
+
+void LearnedExtractor::clear_cache() {
+  features_.clear();
+  motion_cache_.clear();
+  text_cache_.clear();
+}
+
+}  // namespace unihm

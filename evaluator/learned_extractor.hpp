@@ -1,0 +1,60 @@
+#pragma once
+// The learned Guo et al. evaluator behind the protocol's feature-extractor seam: motions become
+// HumanML3D 263-d features (the set's `features` key, or derived from its joints), normalised with
+// the evaluator file's meta.mean / meta.std, cropped, and embedded; captions become word vectors and
+// POS one-hots. Embeddings are memoised per (set, item, crop) and per caption during a run: the
+// protocol's crops take at most 12 distinct values per motion, so 20 replications never embed more.
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <unordered_map>
+
+#include "evaluator/caption_tokens.hpp"
+#include "evaluator/feature_extractor.hpp"
+#include "evaluator/t2m_evaluator.hpp"
+
+namespace unihm {
+
+struct LearnedExtractorOptions {
+  std::string weights;        // safetensors file (tools/convert_t2m_evaluator.py or the embedded one)
+  std::string glove_vectors;  // our_vab_data.npy; with glove_words, overrides a vocabulary in the file
+  std::string glove_words;    // one word per line, line k = row k
+};
+
+class LearnedExtractor : public FeatureExtractor {
+ public:
+  explicit LearnedExtractor(const LearnedExtractorOptions& options);
+  std::string name() const override { return "t2m_evaluator"; }
+  std::string weights_file() const override { return evaluator_.path(); }
+  int embedding_dim() const override { return evaluator_.embedding_dim(); }
+  int min_frames() const override { return 4; }
+  std::vector<std::int64_t> embeddable_lengths(const MotionSet& set) const override;
+  RowMatrixF embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const override;
+  bool embeds_text() const override { return vectorizer_.has_value(); }
+  RowMatrixF embed_texts(const std::vector<std::string>& captions) const override;
+  void clear_cache() override;
+
+ private:
+  // Normalised features of a set, (N, frames, D), with the frames each item has.
+  struct SetFeatures {
+    std::int64_t frames = 0;
+    std::vector<float> values;
+    std::vector<std::int64_t> lengths;
+  };
+  const SetFeatures& features_of(const MotionSet& set) const;
+
+  T2MEvaluator evaluator_;
+  std::optional<WordVectorizer> vectorizer_;
+  mutable std::map<const MotionSet*, SetFeatures> features_;
+  mutable std::map<std::tuple<const MotionSet*, std::int64_t, std::int64_t, std::int64_t>, Eigen::RowVectorXf>
+      motion_cache_;
+  mutable std::unordered_map<std::string, Eigen::RowVectorXf> text_cache_;
+};
+
+// Tokens of a caption: a HumanML3D line ("caption#word/POS ...#from#to") gives its own tokens; plain
+// text goes through the synthetic benchmark's tagger (meant for its template captions).
+std::vector<CaptionToken> caption_tokens(const std::string& caption);
+
+}  // namespace unihm
