@@ -55,26 +55,37 @@ const LearnedExtractor::SetFeatures& LearnedExtractor::features_of(const MotionS
   auto it = features_.find(&set);
   if (it != features_.end()) return it->second;
   const int d = evaluator_.feature_dim();
-  SetFeatures f;
   auto given = set.extras.find("features");
-  if (given != set.extras.end() && given->second.shape.size() == 3 && given->second.shape[2] == d) {
-    f.frames = set.max_frames;
-    f.values = given->second.to_float32();
-    f.lengths = set.lengths;
-  } else {
-    if (d != humanml3d_feature_dim(kNumJoints))
-      throw InputError(set.source, "features",
-                       fmt::format("the evaluator takes {}-d features; give them as 'features' (N, T, {})", d, d));
-    f.frames = set.max_frames - 1;  // features from joints have one frame fewer
-    f.values.assign(static_cast<std::size_t>(set.num_motions * f.frames * d), 0.0f);
-    features_from_joints_batch(set.joints.data(), set.num_motions, static_cast<int>(set.max_frames),
-                               set.lengths.data(), f.values.data());
-    f.lengths = set.lengths;
-    for (auto& l : f.lengths) l -= 1;
+  const bool has_features = given != set.extras.end() && given->second.shape.size() == 3 && given->second.shape[2] == d;
+  if (!has_features && d != humanml3d_feature_dim(kNumJoints))
+    throw InputError(set.source, "features",
+                     fmt::format("the evaluator takes {}-d features; give them as 'features' (N, T, {})", d, d));
+  for (std::int64_t i = 0; i < set.num_motions; ++i)  // checked here: nothing may throw inside the loop below
+    if (set.lengths[i] < 2)
+      throw InputError(set.source, "lengths", "HumanML3D features need at least 2 frames", i);
+  SetFeatures f;
+  f.lengths = set.lengths;
+  if (!has_features)
+    for (auto& l : f.lengths) l -= 1;  // features from joints have one frame fewer
+  f.offsets.resize(f.lengths.size());
+  std::int64_t rows = 0;
+  for (std::size_t i = 0; i < f.lengths.size(); ++i) {
+    f.offsets[i] = rows;
+    rows += f.lengths[i];
   }
+  f.values.resize(static_cast<std::size_t>(rows * d));
+  const std::vector<float> given_values = has_features ? given->second.to_float32() : std::vector<float>();
   const auto& mean = evaluator_.mean();
   const auto& std = evaluator_.std();
-  for (std::size_t k = 0; k < f.values.size(); ++k) f.values[k] = (f.values[k] - mean[k % d]) / std[k % d];
+#pragma omp parallel for schedule(dynamic, 8)
+  for (std::int64_t i = 0; i < set.num_motions; ++i) {
+    float* out = f.values.data() + f.offsets[i] * d;
+    if (has_features)
+      std::copy_n(given_values.data() + i * set.max_frames * d, f.lengths[i] * d, out);
+    else
+      features_from_joints(set.frame(i, 0), static_cast<int>(set.lengths[i]), out);
+    for (std::int64_t k = 0; k < f.lengths[i] * d; ++k) out[k] = (out[k] - mean[k % d]) / std[k % d];
+  }
   return features_.emplace(&set, std::move(f)).first->second;
 }
 
@@ -97,7 +108,7 @@ RowMatrixF LearnedExtractor::embed_motions(const MotionSet& set, const std::vect
     std::vector<std::int64_t> lengths;
     for (std::size_t m = 0; m < missing.size(); ++m) {
       const Crop& c = crops[missing[m]];
-      const float* src = f.values.data() + (missing[m] * f.frames + c.start) * d;
+      const float* src = f.values.data() + (f.offsets[missing[m]] + c.start) * d;
       std::copy(src, src + c.length * d, batch.data() + m * longest * d);
       lengths.push_back(c.length);
     }

@@ -37,11 +37,10 @@ class LearnedExtractor : public FeatureExtractor {
   void clear_cache() override;
 
  private:
-  // Normalised features of a set, (N, frames, D), with the frames each item has.
+  // Normalised features of a set, ragged: item i's lengths[i] frames start at row offsets[i].
   struct SetFeatures {
-    std::int64_t frames = 0;
-    std::vector<float> values;
-    std::vector<std::int64_t> lengths;
+    std::vector<float> values;  // (sum of lengths, D)
+    std::vector<std::int64_t> lengths, offsets;
   };
   const SetFeatures& features_of(const MotionSet& set) const;
 

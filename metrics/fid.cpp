@@ -25,18 +25,7 @@
 #include <stdexcept>
 #include <vector>
 
-// GCC contracts a*b+c into an FMA under -march=native; the reference's BLAS (and numpy) rounds the
-// product first. The few kernels that must reproduce numpy's float32 bits opt out of contraction.
-#if defined(__clang__)
-#define UNIHM_NO_FP_CONTRACT
-#define UNIHM_NO_FP_CONTRACT_BODY _Pragma("clang fp contract(off)")
-#elif defined(__GNUC__)
-#define UNIHM_NO_FP_CONTRACT __attribute__((optimize("fp-contract=off")))
-#define UNIHM_NO_FP_CONTRACT_BODY
-#else
-#define UNIHM_NO_FP_CONTRACT
-#define UNIHM_NO_FP_CONTRACT_BODY
-#endif
+#include "metrics/numpy_float32.hpp"
 
 namespace unihm {
 namespace {

@@ -17,43 +17,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#if defined(__clang__)
-#define UNIHM_NO_FP_CONTRACT
-#define UNIHM_NO_FP_CONTRACT_BODY _Pragma("clang fp contract(off)")
-#elif defined(__GNUC__)
-#define UNIHM_NO_FP_CONTRACT __attribute__((optimize("fp-contract=off")))
-#define UNIHM_NO_FP_CONTRACT_BODY
-#else
-#define UNIHM_NO_FP_CONTRACT
-#define UNIHM_NO_FP_CONTRACT_BODY
-#endif
+#include "metrics/numpy_float32.hpp"
 
 namespace unihm {
 namespace {
-
-// numpy's pairwise summation of a contiguous float32 run (npy pairwise_sum, block size 128, eight
-// accumulators), which is what np.sum(x, axis=1) does on each C-contiguous row.
-UNIHM_NO_FP_CONTRACT float numpy_pairwise_sum(const float* a, Eigen::Index n) {
-  UNIHM_NO_FP_CONTRACT_BODY
-  if (n < 8) {
-    float res = 0.0f;
-    for (Eigen::Index i = 0; i < n; ++i) res += a[i];
-    return res;
-  }
-  if (n <= 128) {
-    float r[8];
-    for (int j = 0; j < 8; ++j) r[j] = a[j];
-    Eigen::Index i = 8;
-    for (; i < n - (n % 8); i += 8)
-      for (int j = 0; j < 8; ++j) r[j] += a[i + j];
-    float res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-    for (; i < n; ++i) res += a[i];
-    return res;
-  }
-  Eigen::Index n2 = n / 2;
-  n2 -= n2 % 8;
-  return numpy_pairwise_sum(a, n2) + numpy_pairwise_sum(a + n2, n - n2);
-}
 
 // np.sum(np.square(row)): squares rounded to float32 first, then the pairwise sum.
 UNIHM_NO_FP_CONTRACT float squared_norm_numpy(const float* row, Eigen::Index n, float* scratch) {

@@ -103,6 +103,15 @@ def test_demo_orderings(demo_sets):
     assert len(noise) >= 3
     assert all(a < b for a, b in zip(noise, noise[1:])), noise  # FID rises with the noise level
     assert fid["ground truth"] == min(fid.values())
+    # The embedded evaluator's text side: ground truth retrieves its captions far above chance (1/32),
+    # the caption-retrieval baseline close behind, a random training motion near chance.
+    assert results["protocol"]["features"] == "t2m_evaluator"
+    r1 = metric_means(results, "r_precision_top1")
+    assert r1["ground truth"] > 4 / 32
+    assert r1["random motion (train)"] < 2 / 32
+    assert r1["caption retrieval (train)"] > 2 * r1["random motion (train)"]
+    mm_dist = metric_means(results, "matching_score")
+    assert mm_dist["ground truth"] < mm_dist["random motion (train)"]
     for row in results["rows"]:
         m = row["metrics"]["fid"]
         assert len(m["values"]) == 3 and m["direction"] == "lower"
