@@ -16,7 +16,7 @@ struct DemoOptions {
   SyntheticOptions synthetic;
   ProtocolSettings protocol;
   std::vector<float> noise_cm{0.1f, 0.2f, 0.5f, 1.0f};
-  int mm_prompts = 100, mm_repeats = 30, decimals = 3;
+  int mm_prompts = 32, mm_repeats = 30, decimals = 3;  // T2M uses 100 prompts; 32 keeps the demo quick
   bool quiet = false;
 };
 
@@ -114,6 +114,9 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--test", o->synthetic.test_motions, "test motions")->capture_default_str();
   cmd->add_option("--noise-cm", o->noise_cm, "joint noise levels of the noisy ground-truth rows (cm)")
       ->capture_default_str();
+  cmd->add_option("--mm-prompts", o->mm_prompts, "prompts with repeated generations for multimodality")
+      ->capture_default_str();
+  cmd->add_option("--mm-repeats", o->mm_repeats, "generations per multimodality prompt")->capture_default_str();
   cmd->add_option("--export", o->export_dir, "also write the generated sets as .npz files into this folder");
   cmd->add_option("--decimals", o->decimals, "decimals in the terminal table")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "no progress bar");
