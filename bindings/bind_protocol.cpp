@@ -30,7 +30,8 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
                  py::object multimodality, const std::string& features, int replications, std::uint32_t seed,
                  int batch_size, int diversity_times, int multimodality_times, bool random_crops,
                  const std::string& dataset, const std::string& commit, const std::string& driver,
-                 std::int64_t max_generated, const std::string& glove_vectors, const std::string& glove_words) {
+                 std::int64_t max_generated, const std::string& glove_vectors, const std::string& glove_words,
+                 const std::string& replay) {
   const MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
   std::vector<MotionSet> gens, mms(generated.size());
   RunLabels run{dataset, commit, label_of(ground_truth, "<dict>"), {}, {}};
@@ -61,7 +62,8 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   {
     py::gil_scoped_release release;
     auto extractor = make_feature_extractor(features, glove_vectors, glove_words);
-    ScoreReport report = run_protocol(gt, models, *extractor, s);
+    std::unique_ptr<ProtocolDraws> draws = replay.empty() ? nullptr : make_replay_draws(replay, s.replications);
+    ScoreReport report = run_protocol(gt, models, *extractor, s, {}, draws.get());
     report.driver = driver;
     text = results_to_json(report, run).dump();
   }
@@ -93,7 +95,7 @@ void bind_protocol(py::module_& m) {
         py::arg("seed") = 0, py::arg("batch_size") = 32, py::arg("diversity_times") = 300,
         py::arg("multimodality_times") = 10, py::arg("random_crops") = true, py::arg("dataset") = "",
         py::arg("commit") = "", py::arg("driver") = "t2m", py::arg("max_generated") = 0,
-        py::arg("glove_vectors") = "", py::arg("glove_words") = "",
+        py::arg("glove_vectors") = "", py::arg("glove_words") = "", py::arg("replay") = "",
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
 load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets

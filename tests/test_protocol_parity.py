@@ -85,3 +85,64 @@ def test_score_with_learned_evaluator_matches_torch_protocol(sets, tmp_path, dri
                 # on top of them are asserted at 1e-5 relative (FID, a difference of traces: 1e-4 abs).
                 np.testing.assert_allclose(got, values, rtol=1e-5, atol=1e-4 if name == "fid" else 1e-6,
                                            err_msg=f"{label} {name}")
+
+
+def reference_style_draws(gt, gen, mm, replications, rng, texts_per_item):
+    """Choices a reference script could have dumped: its own random crops (Guo et al.'s rule, drawn
+    with another generator than ours), caption indices and diversity/multimodality pairs."""
+    def crops(lengths):
+        full = 4 * (lengths // 4)
+        short = (rng.random(len(lengths)) < 1 / 3) & (full - 4 >= 4)
+        n = np.where(short, full - 4, full)
+        return rng.integers(0, lengths - n + 1), n
+
+    d = {}
+    sets = {0: gt, 1: gt, 3: gen, 4: mm}  # pass 0 reference, 1 ground-truth row, 1 + 2k row k, 2 + 2k its mm set
+    for p, s in sets.items():
+        starts, lengths = zip(*(crops(s["lengths"] - 1) for _ in range(replications)))
+        d[f"crop_start_pass{p}"], d[f"crop_length_pass{p}"] = np.array(starts), np.array(lengths)
+        d[f"caption_pass{p}"] = rng.integers(0, texts_per_item, (replications, len(s["lengths"])))
+    for k, n in ((0, len(gt["lengths"])), (1, len(gen["lengths"]))):
+        times = 300 if n > 300 else 100
+        d[f"diversity_first_row{k}"] = np.array([rng.choice(n, times, replace=False) for _ in range(replications)])
+        d[f"diversity_second_row{k}"] = np.array([rng.choice(n, times, replace=False) for _ in range(replications)])
+    repeats = 12
+    d["multimodality_first_row1"] = np.array([rng.choice(repeats, 10, replace=False) for _ in range(replications)])
+    d["multimodality_second_row1"] = np.array([rng.choice(repeats, 10, replace=False) for _ in range(replications)])
+    return d
+
+
+def test_replay_reproduces_reference_draws(sets, tmp_path):
+    """--replay: choices made elsewhere (here: by a numpy Generator, as an instrumented reference script
+    would dump them) reproduce the reference protocol's metrics through the learned evaluator."""
+    pytest.importorskip("torch", reason="PyTorch (python3-torch) is the evaluator's reference")
+    from reference import safetensors_io
+    from reference import t2m_evaluator_torch as twin
+
+    test, noisy, mm = sets
+    mm = dict(mm, texts=np.array([["a person walks"]] * len(mm["lengths"])))
+    words = unihm_eval.synthetic_vocabulary([list(t) for t in test["texts"]])
+    rng = np.random.default_rng(8)
+    vectors = rng.normal(0, 1, (len(words), 16)).astype(np.float32)
+    movement, motion, text = twin.make_networks(movement_hidden=32, movement_latent=32, motion_hidden=32,
+                                                word_dim=16, text_hidden=32, embedding_dim=32, seed=9)
+    mean = rng.normal(0, 0.1, 263).astype(np.float32)
+    std = rng.uniform(0.5, 2.0, 263).astype(np.float32)
+    tensors = twin.state_tensors(movement, motion, text)
+    tensors.update({"meta.mean": mean, "meta.std": std, "text_vocab.vectors": vectors})
+    weights = tmp_path / "ev.safetensors"
+    safetensors_io.save_file(tensors, str(weights), {"text_vocab.words": __import__("json").dumps(words)})
+
+    draws = reference_style_draws(test, noisy, mm, 2, rng, test["texts"].shape[1])
+    np.savez(tmp_path / "draws.npz", **draws)
+    ours = unihm_eval.score(test, [noisy], labels=["noisy"], multimodality=[mm], features=str(weights),
+                            replications=2, seed=123, replay=str(tmp_path / "draws.npz"))
+    fx = protocol.LearnedTwin(movement, motion, text, mean, std, vectors, words, unihm_eval.tag_synthetic_caption)
+    ref = protocol.score(test, [("noisy", noisy, mm)], replications=2, extractor=fx, draws=draws)
+    rows = {row["model"]: row["metrics"] for row in ours["rows"]}
+    for label, metrics in ref.items():
+        assert set(rows[label]) == set(metrics), label
+        for name, (values, _, _) in metrics.items():
+            # Same tolerances as the streamed comparison above (embeddings agree with torch to ~1e-6).
+            np.testing.assert_allclose(rows[label][name]["values"], values, rtol=1e-5,
+                                       atol=1e-4 if name == "fid" else 1e-6, err_msg=f"{label} {name}")

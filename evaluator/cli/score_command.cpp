@@ -78,6 +78,7 @@ void add_score_command(CLI::App& app, Action& action) {
                   "'embedded' (the synthetic benchmark's trained evaluator), or an evaluator .safetensors file "
                   "(tools/convert_t2m_evaluator.py makes one from finest.tar)")
       ->capture_default_str();
+  cmd->add_option("--evaluator", o->features, "an evaluator .safetensors file (the same as --features FILE)");
   cmd->add_option("--glove-vectors", o->glove_vectors, "our_vab_data.npy, for the evaluator's text side");
   cmd->add_option("--glove-words", o->glove_words, "the GloVe word list as text, one word per line (README)");
   cmd->add_option("--replications", o->protocol.replications, "protocol replications")->capture_default_str();

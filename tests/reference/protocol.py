@@ -143,9 +143,23 @@ class LearnedTwin:
         return twin.text_embeddings(self.nets[2], w, p, lens)
 
 
-def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10, extractor=None, driver="t2m"):
+def _pairs_mean(act, first, second, axis):
+    """Mean L2 distance of index pairs (explicit indices: a replayed run)."""
+    if axis == 1:
+        return scipy_norm(act[first] - act[second], axis=1).mean()
+    return scipy_norm(act[:, first] - act[:, second], axis=2).mean()
+
+
+def scipy_norm(x, axis):
+    import scipy.linalg
+    return scipy.linalg.norm(x, axis=axis)
+
+
+def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10, extractor=None, driver="t2m",
+          draws=None):
     """models: list of (label, set, mm_set or None); sets are dicts as unihm_eval.load_motion_set returns.
-    extractor: a LearnedTwin, or None for the weight-free `kind`. driver: "t2m" or "paired".
+    extractor: a LearnedTwin, or None for the weight-free `kind`. driver: "t2m" or "paired". draws: a
+    dict in the replay format of evaluator/protocol_draws.hpp, used instead of the streams.
     Returns {label: {metric: (values, mean, ci95)}} with the ground-truth row first."""
     fx = extractor
     if fx is None:
@@ -156,8 +170,16 @@ def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10, extr
     values = {label: {} for label, _, _ in rows}
 
     def embed(s, rep, pass_):
-        start, length = draw_crops(fx.lengths(s), seed, rep, pass_, min_frames=fx.min_frames)
+        if draws is not None:
+            start, length = draws[f"crop_start_pass{pass_}"][rep], draws[f"crop_length_pass{pass_}"][rep]
+        else:
+            start, length = draw_crops(fx.lengths(s), seed, rep, pass_, min_frames=fx.min_frames)
         return fx.embed(s, start, length)
+
+    def caption_choice(texts, rep, pass_):
+        if draws is not None:
+            return draws[f"caption_pass{pass_}"][rep]
+        return draw_captions(texts, seed, rep, pass_)
 
     def retrieval(label, emb, texts, choice):
         captions = [texts[i][k] if k >= 0 else "" for i, k in enumerate(choice)]
@@ -171,7 +193,7 @@ def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10, extr
         embeddings = [embed(gt, rep, 1)]
         reference = embeddings[0] if driver == "paired" else embed(gt, rep, 0)
         ref_mu, ref_sigma = t2m.calculate_activation_statistics(reference)
-        gt_choice = draw_captions(gt["texts"], seed, rep, 1) if fx.embed_texts and "texts" in gt else None
+        gt_choice = caption_choice(gt["texts"], rep, 1) if fx.embed_texts and "texts" in gt else None
         for k, (label, s, _) in enumerate(rows):
             emb = embeddings[0] if k == 0 else embed(s, rep, 1 + 2 * k)
             if k > 0:
@@ -180,17 +202,25 @@ def score(gt, models, kind="kinetic", replications=20, seed=0, mm_times=10, extr
                 if k == 0 or driver == "paired":
                     retrieval(label, emb, np.atleast_2d(gt["texts"].T).T, gt_choice)
                 elif "texts" in s:
-                    retrieval(label, emb, np.atleast_2d(s["texts"].T).T, draw_captions(s["texts"], seed, rep, 1 + 2 * k))
+                    retrieval(label, emb, np.atleast_2d(s["texts"].T).T, caption_choice(s["texts"], rep, 1 + 2 * k))
             mu, sigma = t2m.calculate_activation_statistics(emb)
             values[label].setdefault("fid", []).append(t2m.calculate_frechet_distance(ref_mu, ref_sigma, mu, sigma))
-        for (label, s, _), emb in zip(rows, embeddings):
+        for k, ((label, s, _), emb) in enumerate(zip(rows, embeddings)):
             times = _diversity_times(len(emb))
-            if times:
+            if times and draws is not None:
+                d = _pairs_mean(emb, draws[f"diversity_first_row{k}"][rep], draws[f"diversity_second_row{k}"][rep], 1)
+                values[label].setdefault("diversity", []).append(d)
+            elif times:
                 values[label].setdefault("diversity", []).append(t2m.calculate_diversity(emb, times))
         for k, (label, _, mm) in enumerate(rows):
             if mm is not None:
                 grouped = _grouped(mm, embed(mm, rep, 2 + 2 * k))
-                values[label].setdefault("multimodality", []).append(t2m.calculate_multimodality(grouped, mm_times))
+                if draws is not None:
+                    m = _pairs_mean(grouped, draws[f"multimodality_first_row{k}"][rep],
+                                    draws[f"multimodality_second_row{k}"][rep], 2)
+                else:
+                    m = t2m.calculate_multimodality(grouped, mm_times)
+                values[label].setdefault("multimodality", []).append(m)
     out = {}
     for label, metrics in values.items():
         out[label] = {}
