@@ -93,32 +93,53 @@ std::vector<std::int64_t> LearnedExtractor::embeddable_lengths(const MotionSet& 
   return features_of(set).lengths;
 }
 
+std::vector<Crop> protocol_crops(std::int64_t frames, int unit, int min_frames) {
+  std::vector<Crop> out;
+  const std::int64_t full = unit * (frames / unit);
+  for (std::int64_t len : {full, full - unit}) {
+    if (len < min_frames || (len != full && len < 1)) continue;
+    for (std::int64_t start = 0; start + len <= frames; ++start) out.push_back({start, len});
+  }
+  return out;
+}
+
 RowMatrixF LearnedExtractor::embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const {
   const SetFeatures& f = features_of(set);
   const int d = evaluator_.feature_dim();
-  std::vector<std::int64_t> missing;
-  std::int64_t longest = 0;
-  for (std::size_t i = 0; i < crops.size(); ++i)
-    if (!motion_cache_.count({&set, i, crops[i].start, crops[i].length})) {
-      missing.push_back(static_cast<std::int64_t>(i));
-      longest = std::max(longest, crops[i].length);
-    }
-  if (!missing.empty()) {
-    std::vector<float> batch(static_cast<std::size_t>(missing.size() * longest * d), 0.0f);
-    std::vector<std::int64_t> lengths;
-    for (std::size_t m = 0; m < missing.size(); ++m) {
-      const Crop& c = crops[missing[m]];
-      const float* src = f.values.data() + (f.offsets[missing[m]] + c.start) * d;
-      std::copy(src, src + c.length * d, batch.data() + m * longest * d);
-      lengths.push_back(c.length);
-    }
-    const RowMatrixF emb = evaluator_.motion_embeddings(batch.data(), static_cast<std::int64_t>(missing.size()),
-                                                        longest, lengths, std::max<std::int64_t>(196, longest));
-    for (std::size_t m = 0; m < missing.size(); ++m) {
-      const Crop& c = crops[missing[m]];
-      motion_cache_[{&set, missing[m], c.start, c.length}] = emb.row(static_cast<Eigen::Index>(m));
-    }
+  // Items with a crop not embedded yet, and the canonical batch each one's crop belongs to.
+  std::vector<std::int64_t> items;
+  std::vector<std::vector<Crop>> groups;
+  for (std::size_t i = 0; i < crops.size(); ++i) {
+    if (motion_cache_.count({&set, i, crops[i].start, crops[i].length})) continue;
+    auto group = protocol_crops(f.lengths[i], 4, min_frames());
+    const bool in_rule = std::any_of(group.begin(), group.end(), [&](const Crop& c) {
+      return c.start == crops[i].start && c.length == crops[i].length;
+    });
+    items.push_back(static_cast<std::int64_t>(i));
+    groups.push_back(in_rule ? std::move(group) : std::vector<Crop>{crops[i]});
   }
+  std::vector<RowMatrixF> results(items.size());
+  // One motion per task; the evaluator's own loops run single-threaded inside (no nested teams),
+  // and its results do not depend on the thread count.
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t m = 0; m < items.size(); ++m) {
+    const auto& group = groups[m];
+    std::int64_t longest = 0;
+    for (const auto& c : group) longest = std::max(longest, c.length);
+    std::vector<float> batch(static_cast<std::size_t>(group.size() * longest * d), 0.0f);
+    std::vector<std::int64_t> lengths;
+    for (std::size_t g = 0; g < group.size(); ++g) {
+      const float* src = f.values.data() + (f.offsets[items[m]] + group[g].start) * d;
+      std::copy(src, src + group[g].length * d, batch.data() + g * longest * d);
+      lengths.push_back(group[g].length);
+    }
+    results[m] = evaluator_.motion_embeddings(batch.data(), static_cast<std::int64_t>(group.size()), longest,
+                                              lengths, std::max<std::int64_t>(196, longest));
+  }
+  for (std::size_t m = 0; m < items.size(); ++m)
+    for (std::size_t g = 0; g < groups[m].size(); ++g)
+      motion_cache_[{&set, items[m], groups[m][g].start, groups[m][g].length}] =
+          results[m].row(static_cast<Eigen::Index>(g));
   RowMatrixF out(static_cast<Eigen::Index>(crops.size()), embedding_dim());
   for (std::size_t i = 0; i < crops.size(); ++i)
     out.row(static_cast<Eigen::Index>(i)) = motion_cache_.at({&set, i, crops[i].start, crops[i].length});

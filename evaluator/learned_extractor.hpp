@@ -4,6 +4,9 @@
 // the evaluator file's meta.mean / meta.std, cropped, and embedded; captions become word vectors and
 // POS one-hots. Embeddings are memoised per (set, item, crop) and per caption during a run: the
 // protocol's crops take at most 12 distinct values per motion, so 20 replications never embed more.
+// A crop's embedding is always computed in the same batch, all the protocol crops of its motion
+// (a crop outside that rule, e.g. replayed, alone), so its bits depend neither on which crops a run
+// drew nor on the cache: caching changes no number.
 #include <map>
 #include <memory>
 #include <optional>
@@ -55,5 +58,8 @@ class LearnedExtractor : public FeatureExtractor {
 // Tokens of a caption: a HumanML3D line ("caption#word/POS ...#from#to") gives its own tokens; plain
 // text goes through the synthetic benchmark's tagger (meant for its template captions).
 std::vector<CaptionToken> caption_tokens(const std::string& caption);
+
+// Every crop Guo et al.'s rule can draw from `frames` frames (unit 4: at most 4 + 8 = 12).
+std::vector<Crop> protocol_crops(std::int64_t frames, int unit = 4, int min_frames = 4);
 
 }  // namespace unihm

@@ -178,3 +178,21 @@ def test_drivers(cli, demo_sets, tmp_path):
             "--replications", "1", "--quiet")
     assert r.returncode == 2 and "paired" in r.stderr
     assert run(cli, *base, "--driver", "bogus").returncode == 2
+
+
+def test_learned_evaluator_cache_changes_no_number(cli, demo_sets, tmp_path):
+    """A crop's embedding is computed in a canonical batch, so the first replication's numbers are the
+    same bits whether a run has 1 or 3 replications (3 hit the cache), and whatever the thread count."""
+    d = demo_sets
+    def first_replication(reps, threads):
+        out = tmp_path / f"r{reps}_{threads}.json"
+        r = run(cli, "score", "--gt", str(d / "test.npz"), "--gen", str(d / "noise_1cm.npz"), "--evaluator",
+                "embedded", "--replications", str(reps), "--quiet", "--out", str(out),
+                env={"OMP_NUM_THREADS": str(threads)})
+        assert r.returncode == 0, r.stderr
+        rows = json.loads(out.read_text())["rows"]
+        return [{k: m["values"][0] for k, m in row["metrics"].items()} for row in rows]
+    one = first_replication(1, 2)
+    assert "r_precision_top1" in one[0]
+    assert first_replication(3, 2) == one
+    assert first_replication(3, 1) == one
