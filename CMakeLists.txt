@@ -45,10 +45,18 @@ target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSI
   PRIVATE UNIHM_EMBEDDED_EVALUATOR="${PROJECT_SOURCE_DIR}/evaluator/weights/synthetic_t2m_evaluator.safetensors")
 target_link_libraries(unihm_evaluator PUBLIC unihm_metrics fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
 
+find_package(SQLite3 REQUIRED)
+target_link_libraries(unihm_evaluator PUBLIC SQLite::SQLite3)
+
+# Floor 3: adapters from other systems' outputs to motion sets.
+file(GLOB UNIHM_BASELINES_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/baselines/*.cpp)
+add_library(unihm_baselines STATIC ${UNIHM_BASELINES_SRC})
+target_link_libraries(unihm_baselines PUBLIC unihm_evaluator)
+
 # Floor 4: the command-line face.
 file(GLOB UNIHM_CLI_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/evaluator/cli/*.cpp)
 add_executable(unihm-eval ${UNIHM_CLI_SRC})
-target_link_libraries(unihm-eval PRIVATE unihm_evaluator CLI11::CLI11)
+target_link_libraries(unihm-eval PRIVATE unihm_baselines CLI11::CLI11)
 
 if(UNIHM_BUILD_PYTHON)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's python, the one that sees numpy")
@@ -56,7 +64,7 @@ if(UNIHM_BUILD_PYTHON)
   find_package(pybind11 REQUIRED CONFIG)
   file(GLOB UNIHM_BINDINGS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/*.cpp)
   pybind11_add_module(unihm_eval ${UNIHM_BINDINGS_SRC})
-  target_link_libraries(unihm_eval PRIVATE unihm_evaluator)
+  target_link_libraries(unihm_eval PRIVATE unihm_baselines)
   set_target_properties(unihm_eval PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 endif()
 
@@ -66,7 +74,7 @@ if(UNIHM_BUILD_TESTS)
   include(Catch)
   file(GLOB UNIHM_TEST_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/test_*.cpp)
   add_executable(unihm_tests ${UNIHM_TEST_SRC})
-  target_link_libraries(unihm_tests PRIVATE unihm_evaluator Catch2::Catch2WithMain)
+  target_link_libraries(unihm_tests PRIVATE unihm_baselines Catch2::Catch2WithMain)
   target_compile_definitions(unihm_tests PRIVATE
     UNIHM_SHARED_TESTDATA="${PROJECT_SOURCE_DIR}/../shared/testdata")
   catch_discover_tests(unihm_tests)
@@ -76,5 +84,5 @@ if(UNIHM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   file(GLOB UNIHM_BENCH_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.cpp)
   add_executable(unihm_bench ${UNIHM_BENCH_SRC})
-  target_link_libraries(unihm_bench PRIVATE unihm_evaluator benchmark::benchmark_main)
+  target_link_libraries(unihm_bench PRIVATE unihm_baselines benchmark::benchmark_main)
 endif()

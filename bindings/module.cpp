@@ -11,4 +11,6 @@ PYBIND11_MODULE(unihm_eval, m) {
   unihm::bindings::bind_evaluator(m);
   unihm::bindings::bind_text(m);
   unihm::bindings::bind_protocol(m);
+  unihm::bindings::bind_reports(m);
+  unihm::bindings::bind_baselines(m);
 }

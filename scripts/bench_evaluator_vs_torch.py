@@ -35,6 +35,7 @@ def parse_args():
     p.add_argument("--protocol-motions", type=int, default=4640)
     p.add_argument("--replications", type=int, default=20)
     p.add_argument("--skip-protocol", action="store_true")
+    p.add_argument("--skip-encoder", action="store_true")
     return p.parse_args()
 
 
@@ -84,6 +85,15 @@ def main():
     print(f"threads={args.threads} torch {torch.__version__} (threads {torch.get_num_threads()}) "
           f"numpy {np.__version__} unihm_eval {u.__version__}")
 
+    if not args.skip_encoder:
+        encoder_throughput(args, build, np, twin, ev, movement, motion, rng)
+    if args.skip_protocol:
+        return
+    protocol_side_by_side(args, np, u, protocol, twin, weights, movement, motion, text, mean, std, vectors, words,
+                          bench, rng)
+
+
+def encoder_throughput(args, build, np, twin, ev, movement, motion, rng):
     lengths = rng.integers(10, 50, args.motions) * 4
     x = rng.normal(0, 1, (args.motions, 196, 263)).astype(np.float32)
     batches = [slice(i, i + args.batch) for i in range(0, args.motions, args.batch)]
@@ -103,9 +113,10 @@ def main():
           f"= {flops / t_ours / machine:.0%} of Eigen SGEMM x {args.threads} threads "
           f"({machine / 1e9:.0f} GFLOP/s)")
     print(f"  ratio {t_torch / t_ours:.1f}x")
-    if args.skip_protocol:
-        return
 
+
+def protocol_side_by_side(args, np, u, protocol, twin, weights, movement, motion, text, mean, std, vectors, words,
+                          bench, rng):
     test = bench["test"]
     noisy = dict(test, joints=(test["joints"] + rng.normal(0, 0.01, test["joints"].shape)).astype(np.float32))
     t0 = time.perf_counter()

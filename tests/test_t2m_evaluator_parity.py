@@ -261,3 +261,14 @@ def test_converter_from_fake_checkpoint(tmp_path):
     sl = np.array([3, 22, 10, 7], np.int64)
     w, p = text_batch(rng, 4, 22, SMALL["word_dim"], SMALL["pos_dim"], sl)
     assert np.abs(ev.text_embeddings(w, p, sl) - ref.text_embeddings(text, w, p, sl)).max() < TOL
+
+
+def test_motion_lengths_not_multiples_of_4(networks):
+    """Generated sets (MDM) carry arbitrary lengths: the reference zero-pads after the length and runs
+    length // 4 GRU steps, the last one reading past the length."""
+    name, cfg, movement, motion, _, ev = networks
+    rng = np.random.default_rng(17)
+    lengths = np.array([41, 42, 43, 57, 99, 101, 150, 177, 193, 195], np.int64)
+    x = random_features(rng, len(lengths), 196, cfg["feature_dim"])
+    err = np.abs(ev.motion_embeddings(x, lengths) - ref.motion_embeddings(movement, motion, x, lengths)).max()
+    assert err < TOL, err

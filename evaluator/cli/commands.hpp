@@ -10,5 +10,10 @@ using Action = std::function<int()>;  // returns the exit code
 
 void add_score_command(CLI::App& app, Action& action);  // score_command.cpp
 void add_demo_command(CLI::App& app, Action& action);   // demo_command.cpp
+void add_convert_command(CLI::App& app, Action& action);  // convert_command.cpp
+void add_table_command(CLI::App& app, Action& action);    // table_command.cpp
+void add_track_command(CLI::App& app, Action& action);    // track_command.cpp
+void add_report_command(CLI::App& app, Action& action);   // report_command.cpp
+void add_merge_command(CLI::App& app, Action& action);    // merge_command.cpp
 
 }  // namespace unihm::cli

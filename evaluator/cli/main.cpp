@@ -17,6 +17,11 @@ int main(int argc, char** argv) {
   unihm::cli::Action action;
   unihm::cli::add_score_command(app, action);
   unihm::cli::add_demo_command(app, action);
+  unihm::cli::add_convert_command(app, action);
+  unihm::cli::add_table_command(app, action);
+  unihm::cli::add_track_command(app, action);
+  unihm::cli::add_report_command(app, action);
+  unihm::cli::add_merge_command(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

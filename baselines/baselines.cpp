@@ -1,0 +1,2 @@
+// The adapters' shared entry point (see baselines/*.hpp); keeps the library non-empty.
+namespace unihm::baselines {}
