@@ -95,33 +95,15 @@ int diversity_times_for(std::int64_t n, int requested, const std::string& label,
   return 0;
 }
 
-// One replication's context: where choices come from and which ones this replication made.
+// One replication's context: where embeddings and pair choices come from.
 struct Replication {
   const ProtocolSettings& settings;
-  const FeatureExtractor& fx;
+  PassEmbeddings& embeddings;
   ProtocolDraws& draws;
   int rep;
 };
 
-RowMatrixF embed_pass(const Replication& r, const MotionSet& set, std::uint64_t pass) {
-  const auto lengths = r.fx.embeddable_lengths(set);
-  const auto crops = r.settings.random_crops
-                         ? r.draws.crops(lengths, r.rep, pass, r.settings.crop_unit, r.fx.min_frames())
-                         : full_length_crops(lengths);
-  return r.fx.embed_motions(set, crops);
-}
-
-// Captions `choice` of `texts_of` (the set whose captions are read), one per item.
-std::vector<std::string> chosen_captions(const MotionSet& texts_of, const std::vector<std::int64_t>& choice) {
-  std::vector<std::string> out(choice.size());
-  for (std::size_t i = 0; i < choice.size(); ++i)
-    if (choice[i] >= 0 && choice[i] < static_cast<std::int64_t>(texts_of.texts[i].size()))
-      out[i] = texts_of.texts[i][choice[i]];
-  return out;
-}
-
-void score_retrieval(Row& row, const RowMatrixF& emb, const std::vector<std::string>& captions, const Replication& r) {
-  const RowMatrixF text = r.fx.embed_texts(captions);
+void score_retrieval(Row& row, const RowMatrixF& emb, const RowMatrixF& text, const Replication& r) {
   const auto scores = retrieval_scores(text, emb, r.settings.batch_size, kTopK);
   row.values["matching_score"].push_back(scores.matching_score);
   for (int k = 0; k < kTopK; ++k)
@@ -149,28 +131,26 @@ double row_multimodality(const Row& row, const RowMatrixF& emb, const Replicatio
   return multimodality(grouped, static_cast<int>(L.repeats), pairs.first, pairs.second);
 }
 
-// One replication over all rows; returns nothing, appends to each row's values.
+// One replication over all rows; appends to each row's values.
 void run_replication(std::vector<Row>& rows, const Replication& r, std::vector<std::string>& warnings) {
   const bool paired = r.settings.driver == "paired";
-  const bool texts = r.fx.embeds_text();
+  const bool texts = r.embeddings.has_texts();
   const MotionSet& gt = *rows[0].motions;
   // Paired: the ground-truth row's own pass (1) is the reference; t2m: a separate pass 0.
   std::vector<RowMatrixF> embeddings(rows.size());
-  embeddings[0] = embed_pass(r, gt, 1);
-  const GaussianStats reference = gaussian_stats(paired ? embeddings[0] : embed_pass(r, gt, 0));
-  std::vector<std::int64_t> gt_captions;
-  if (texts && !gt.texts.empty()) gt_captions = r.draws.captions(gt, r.rep, 1);
+  embeddings[0] = r.embeddings.motions(gt, r.rep, 1);
+  const GaussianStats reference = gaussian_stats(paired ? embeddings[0] : r.embeddings.motions(gt, r.rep, 0));
+  RowMatrixF gt_texts;
+  if (texts && !gt.texts.empty()) gt_texts = r.embeddings.texts(gt, r.rep, 1);
   for (std::size_t k = 0; k < rows.size(); ++k) {
     Row& row = rows[k];
     const std::uint64_t pass = 1 + 2 * k;
-    if (k > 0) embeddings[k] = embed_pass(r, *row.motions, pass);
+    if (k > 0) embeddings[k] = r.embeddings.motions(*row.motions, r.rep, pass);
     if (texts) {
-      if (k == 0 && !gt_captions.empty()) {
-        score_retrieval(row, embeddings[k], chosen_captions(gt, gt_captions), r);
-      } else if (k > 0 && paired && !gt_captions.empty()) {
-        score_retrieval(row, embeddings[k], chosen_captions(gt, gt_captions), r);
-      } else if (k > 0 && !row.motions->texts.empty()) {
-        score_retrieval(row, embeddings[k], chosen_captions(*row.motions, r.draws.captions(*row.motions, r.rep, pass)), r);
+      if ((k == 0 || paired) && gt_texts.rows() > 0) {
+        score_retrieval(row, embeddings[k], gt_texts, r);  // paired: generated item i was made from caption i
+      } else if (k > 0 && !paired && !row.motions->texts.empty()) {
+        score_retrieval(row, embeddings[k], r.embeddings.texts(*row.motions, r.rep, pass), r);
       }
     }
     score_fid(row, embeddings[k], reference, warnings);
@@ -183,7 +163,7 @@ void run_replication(std::vector<Row>& rows, const Replication& r, std::vector<s
   for (std::size_t k = 0; k < rows.size(); ++k)
     if (rows[k].mm_motions)
       rows[k].values["multimodality"].push_back(
-          row_multimodality(rows[k], embed_pass(r, *rows[k].mm_motions, 2 + 2 * k), r, k));
+          row_multimodality(rows[k], r.embeddings.motions(*rows[k].mm_motions, r.rep, 2 + 2 * k), r, k));
 }
 
 void limit_generated(Row& row, std::int64_t max_generated) {
@@ -250,7 +230,8 @@ void apply_driver_preset(const std::string& preset, ProtocolSettings& s) {
 }
 
 ScoreReport run_protocol(const MotionSet& gt, const std::vector<ModelInput>& models, FeatureExtractor& fx,
-                         const ProtocolSettings& s, const ProgressFn& progress, ProtocolDraws* draws) {
+                         const ProtocolSettings& s, const ProgressFn& progress, ProtocolDraws* draws,
+                         PassEmbeddings* embeddings) {
   if (s.replications < 1) throw InputError("", "--replications", "must be at least 1");
   ScoreReport report;
   report.settings = s;
@@ -259,16 +240,21 @@ ScoreReport run_protocol(const MotionSet& gt, const std::vector<ModelInput>& mod
   report.weights_file = fx.weights_file();
   check_croppable(gt, "ground truth", fx, std::max(fx.min_frames(), s.crop_unit));
   std::vector<Row> rows = make_rows(gt, models, fx, s, report.warnings);
-  fx.fit(gt);
 
   std::unique_ptr<ProtocolDraws> streams;
   if (!draws) {
     streams = make_stream_draws(s.seed);  // numpy's stream is seeded once, before the loop
     draws = streams.get();
   }
+  std::unique_ptr<PassEmbeddings> computed;
+  if (!embeddings) {
+    fx.fit(gt);
+    computed = std::make_unique<ComputedEmbeddings>(fx, *draws, s);
+    embeddings = computed.get();
+  }
   for (int rep = 0; rep < s.replications; ++rep) {
     if (progress) progress(rep, s.replications, fmt::format("replication {}/{}", rep + 1, s.replications));
-    run_replication(rows, Replication{s, fx, *draws, rep}, report.warnings);
+    run_replication(rows, Replication{s, *embeddings, *draws, rep}, report.warnings);
   }
   if (progress) progress(s.replications, s.replications, "done");
   fx.clear_cache();

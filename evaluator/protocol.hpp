@@ -14,6 +14,7 @@
 
 #include "evaluator/feature_extractor.hpp"
 #include "evaluator/motion_set.hpp"
+#include "evaluator/pass_embeddings.hpp"
 #include "evaluator/protocol_draws.hpp"
 #include "metrics/confidence.hpp"
 
@@ -68,9 +69,11 @@ using ProgressFn = std::function<void(int, int, const std::string&)>;
 
 // Fits the extractor on the ground truth, then runs the replications. Throws InputError when a set
 // cannot be scored (too short motions, inconsistent multimodality groups, ...). `draws` replaces the
-// documented streams (replay, recording); null means make_stream_draws(settings.seed).
+// documented streams (replay, recording); null means make_stream_draws(settings.seed). `embeddings`
+// replaces computing them with the extractor (e.g. merged shards); null means computed.
 ScoreReport run_protocol(const MotionSet& ground_truth, const std::vector<ModelInput>& models,
                          FeatureExtractor& extractor, const ProtocolSettings& settings,
-                         const ProgressFn& progress = {}, ProtocolDraws* draws = nullptr);
+                         const ProgressFn& progress = {}, ProtocolDraws* draws = nullptr,
+                         PassEmbeddings* embeddings = nullptr);
 
 }  // namespace unihm
