@@ -6,7 +6,9 @@
 #include "evaluator/motion_set.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
+#include "evaluator/shards.hpp"
 #include "evaluator/synthetic/benchmark.hpp"
+#include "evaluator/input_error.hpp"
 
 namespace py = pybind11;
 
@@ -31,7 +33,8 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
                  int batch_size, int diversity_times, int multimodality_times, bool random_crops,
                  const std::string& dataset, const std::string& commit, const std::string& driver,
                  std::int64_t max_generated, const std::string& glove_vectors, const std::string& glove_words,
-                 const std::string& replay) {
+                 const std::string& replay, const std::string& shard, const std::string& shard_out,
+                 py::object shards) {
   const MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
   std::vector<MotionSet> gens, mms(generated.size());
   RunLabels run{dataset, commit, label_of(ground_truth, "<dict>"), {}, {}};
@@ -58,14 +61,25 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   s.random_crops = random_crops;
   s.max_generated = max_generated;
   apply_driver_preset(driver, s);
+  std::vector<std::string> shard_files;
+  if (!shards.is_none())
+    for (const auto& p : shards) shard_files.push_back(py::str(py::module_::import("os").attr("fspath")(p)));
   std::string text;
   {
     py::gil_scoped_release release;
     auto extractor = make_feature_extractor(features, glove_vectors, glove_words);
-    std::unique_ptr<ProtocolDraws> draws = replay.empty() ? nullptr : make_replay_draws(replay, s.replications);
-    ScoreReport report = run_protocol(gt, models, *extractor, s, {}, draws.get());
-    report.driver = driver;
-    text = results_to_json(report, run).dump();
+    if (!shard.empty()) {  // embed one shard; nothing is scored
+      if (shard_out.empty()) throw InputError("", "shard_out", "shard= needs shard_out=PATH");
+      save_npz(shard_out, embed_shard(gt, models, *extractor, s, parse_shard(shard)));
+      text = "null";
+    } else {
+      std::unique_ptr<PassEmbeddings> merged;
+      if (!shard_files.empty()) merged = load_shards(shard_files, shard_fingerprint(gt, models, *extractor, s));
+      std::unique_ptr<ProtocolDraws> draws = replay.empty() ? nullptr : make_replay_draws(replay, s.replications);
+      ScoreReport report = run_protocol(gt, models, *extractor, s, {}, draws.get(), merged.get());
+      report.driver = driver;
+      text = results_to_json(report, run).dump();
+    }
   }
   return py::module_::import("json").attr("loads")(text);
 }
@@ -95,7 +109,8 @@ void bind_protocol(py::module_& m) {
         py::arg("seed") = 0, py::arg("batch_size") = 32, py::arg("diversity_times") = 300,
         py::arg("multimodality_times") = 10, py::arg("random_crops") = true, py::arg("dataset") = "",
         py::arg("commit") = "", py::arg("driver") = "t2m", py::arg("max_generated") = 0,
-        py::arg("glove_vectors") = "", py::arg("glove_words") = "", py::arg("replay") = "",
+        py::arg("glove_vectors") = "", py::arg("glove_words") = "", py::arg("replay") = "", py::arg("shard") = "", py::arg("shard_out") = "",
+        py::arg("shards") = py::none(),
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
 load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets

@@ -12,6 +12,7 @@ void bind_evaluator(pybind11::module_& m);  // bind_evaluator.cpp
 void bind_text(pybind11::module_& m);      // bind_text.cpp
 void bind_protocol(pybind11::module_& m);  // bind_protocol.cpp
 void bind_reports(pybind11::module_& m);   // bind_reports.cpp
+void bind_history(pybind11::module_& m);   // bind_history.cpp
 void bind_baselines(pybind11::module_& m); // bind_baselines.cpp
 
 }  // namespace unihm::bindings

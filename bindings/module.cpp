@@ -12,5 +12,6 @@ PYBIND11_MODULE(unihm_eval, m) {
   unihm::bindings::bind_text(m);
   unihm::bindings::bind_protocol(m);
   unihm::bindings::bind_reports(m);
+  unihm::bindings::bind_history(m);
   unihm::bindings::bind_baselines(m);
 }

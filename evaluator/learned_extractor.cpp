@@ -90,7 +90,12 @@ const LearnedExtractor::SetFeatures& LearnedExtractor::features_of(const MotionS
 }
 
 std::vector<std::int64_t> LearnedExtractor::embeddable_lengths(const MotionSet& set) const {
-  return features_of(set).lengths;
+  auto given = set.extras.find("features");
+  if (given != set.extras.end() && given->second.shape.size() == 3 && given->second.shape[2] == evaluator_.feature_dim())
+    return set.lengths;
+  std::vector<std::int64_t> lengths = set.lengths;
+  for (auto& l : lengths) l -= 1;  // features from joints have one frame fewer (as features_of)
+  return lengths;
 }
 
 std::vector<Crop> protocol_crops(std::int64_t frames, int unit, int min_frames) {
@@ -156,12 +161,16 @@ RowMatrixF LearnedExtractor::embed_texts(const std::vector<std::string>& caption
       missing.push_back(c);
       tokens.push_back(caption_tokens(c));
     }
-  if (!missing.empty()) {
-    const EncodedSentences enc = vectorizer_->encode_batch(tokens);
-    const RowMatrixF emb = evaluator_.text_embeddings(enc.word_vectors.data(), enc.pos_onehot.data(), enc.n,
-                                                      enc.slots, enc.sent_lengths);
-    for (std::size_t m = 0; m < missing.size(); ++m) text_cache_[missing[m]] = emb.row(static_cast<Eigen::Index>(m));
+  // Each caption alone (a canonical batch of one): its bits never depend on its batch-mates, so
+  // caching, sharding and replication counts change no number.
+  std::vector<RowMatrixF> emb(missing.size());
+#pragma omp parallel for schedule(dynamic, 4)
+  for (std::size_t m = 0; m < missing.size(); ++m) {
+    const EncodedSentences enc = vectorizer_->encode_batch({tokens[m]});
+    emb[m] = evaluator_.text_embeddings(enc.word_vectors.data(), enc.pos_onehot.data(), enc.n, enc.slots,
+                                        enc.sent_lengths);
   }
+  for (std::size_t m = 0; m < missing.size(); ++m) text_cache_[missing[m]] = emb[m].row(0);
   RowMatrixF out(static_cast<Eigen::Index>(captions.size()), embedding_dim());
   for (std::size_t i = 0; i < captions.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = text_cache_.at(captions[i]);
   return out;

@@ -1,6 +1,169 @@
-// Placeholder: the verb is registered when it lands (until then `unihm-eval convert` does not exist).
+// `unihm-eval convert`: other systems' outputs -> a motion set .npz (the adapters in baselines/).
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "baselines/humanml3d_folder.hpp"
+#include "baselines/mdm.hpp"
+#include "baselines/mld.hpp"
+#include "baselines/momask.hpp"
+#include "baselines/omomo_chois.hpp"
+#include "baselines/t2m_gpt.hpp"
 #include "evaluator/cli/commands.hpp"
+#include "evaluator/input_error.hpp"
+#include "evaluator/motion_set.hpp"
 
 namespace unihm::cli {
-void add_convert_command(CLI::App&, Action&) {}
+
+namespace {
+namespace fs = std::filesystem;
+
+struct ConvertOptions {
+  std::string from, out, captions, split = "test";
+  std::vector<std::string> inputs;
+  std::int64_t min_frames = 40, max_frames = 200;
+  bool no_segments = false, ik = false, fold_object_scale = false;
+  // which options were given, to refuse those the chosen adapter does not read
+  bool captions_given = false, split_given = false, frames_given = false;
+};
+
+const char* kAdapters = "mdm, t2m-gpt, momask, humanml3d, mld, omomo (= chois)";
+
+void refuse(bool given, const char* option, const std::string& from) {
+  if (given) throw InputError("", option, fmt::format("not used by the '{}' adapter (see convert --help)", from));
+}
+
+void need_one_input(const ConvertOptions& o) {
+  if (o.inputs.size() != 1)
+    throw InputError("", "<inputs>",
+                     fmt::format("the '{}' adapter takes one input (a folder), got {}", o.from, o.inputs.size()));
+}
+
+int run_convert(const ConvertOptions& o) {
+  const std::string& f = o.from;
+  const bool captions = o.captions_given, segs = o.no_segments, split = o.split_given || o.frames_given;
+  if (f != "humanml3d") {
+    refuse(split, "--split/--min-frames/--max-frames", f);
+    refuse(segs, "--no-segments", f);
+  }
+  if (f != "momask") refuse(o.ik, "--ik", f);
+  if (f != "omomo" && f != "chois") refuse(o.fold_object_scale, "--fold-object-scale", f);
+  if (f == "mdm" || f == "humanml3d" || f == "omomo" || f == "chois") refuse(captions, "--captions", f);
+
+  MotionSet set;
+  std::string note;
+  if (f == "mdm") {
+    need_one_input(o);
+    const std::string in = o.inputs[0];
+    throw InputError(
+        in, "",
+        fmt::format("MDM's results.npy is a pickled dict, which unihm-eval reads only from Python. Run:\n"
+                    "  PYTHONPATH=build/python /usr/bin/python3 -c \"import unihm_eval as ue; "
+                    "ue.save_motion_set('{}', **ue.convert_mdm('{}'))\"",
+                    o.out, in));
+  } else if (f == "t2m-gpt") {
+    need_one_input(o);
+    set = baselines::convert_t2m_gpt(o.inputs[0], o.captions);
+  } else if (f == "mld") {
+    need_one_input(o);
+    set = baselines::convert_mld(o.inputs[0], o.captions);
+  } else if (f == "momask") {
+    need_one_input(o);
+    set = baselines::convert_momask(o.inputs[0], o.captions, o.ik);
+  } else if (f == "humanml3d") {
+    need_one_input(o);
+    baselines::HumanML3DOptions h;
+    h.split = o.split;
+    h.min_frames = o.min_frames;
+    h.max_frames = o.max_frames;
+    h.segments = !o.no_segments;
+    baselines::HumanML3DConversion c = baselines::convert_humanml3d(o.inputs[0], h);
+    note = c.summary();
+    set = std::move(c.set);
+  } else if (f == "omomo" || f == "chois") {
+    std::vector<baselines::HoiSequence> seqs;
+    for (const auto& in : o.inputs) {
+      std::vector<std::string> files;
+      std::error_code ec;
+      if (fs::is_directory(in, ec)) {
+        for (const auto& e : fs::directory_iterator(in, ec))
+          if (e.path().extension() == ".npz" || e.path().extension() == ".npy") files.push_back(e.path().string());
+        std::sort(files.begin(), files.end());
+        if (files.empty()) throw InputError(in, "", "no .npz sequence files in the folder");
+      } else {
+        files.push_back(in);
+      }
+      for (const auto& file : files) {
+        if (fs::path(file).extension() == ".npy")
+          throw InputError(
+              file, "",
+              fmt::format("an np.save'd dict .npy is a pickle, which unihm-eval reads only from Python. Run:\n"
+                          "  PYTHONPATH=build/python /usr/bin/python3 -c \"import unihm_eval as ue; "
+                          "ue.save_motion_set('{}', **ue.convert_omomo_chois(['{}']))\"",
+                          o.out, file));
+        seqs.push_back(baselines::load_hoi_npz(file));
+      }
+    }
+    baselines::HoiOptions h;
+    h.fold_scale = o.fold_object_scale;
+    set = baselines::convert_omomo_chois(seqs, h);
+  } else {
+    throw InputError("", "--from", fmt::format("unknown adapter '{}'; choose one of: {}", f, kAdapters));
+  }
+  save_motion_set(o.out, set);
+  fmt::print("wrote {}: {} motions, up to {} frames at {} fps{}{}\n", o.out, set.num_motions, set.max_frames, set.fps,
+             set.texts.empty() ? ", no texts" : fmt::format(", {} caption(s) per motion", set.texts[0].size()),
+             set.group.empty() ? "" : ", with groups");
+  if (!note.empty()) fmt::print("{}\n", note);
+  return 0;
+}
+}  // namespace
+
+void add_convert_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<ConvertOptions>();
+  CLI::App* cmd = app.add_subcommand("convert", "Convert another system's outputs into a motion set (.npz)");
+  cmd->footer(
+      "Adapters (--from) and their inputs, one example each:\n"
+      "  mdm        MDM's results.npy (a pickle): converted from Python; the CLI prints the command\n"
+      "             unihm-eval convert --from mdm results.npy --out mdm.npz\n"
+      "  t2m-gpt    folder of <name>_pred.npy (1, T, 22, 3); captions from <name>.txt or --captions\n"
+      "             unihm-eval convert --from t2m-gpt out/ --out t2m_gpt.npz\n"
+      "  momask     MoMask's joints/ folder of sample{k}_repeat{r}_len{L}.npy (L, 22, 3); group = k;\n"
+      "             --captions = the --text_path prompt file (line k = sample k); --ik for the _ik files\n"
+      "             unihm-eval convert --from momask generation/joints/ --captions prompts.txt --out momask_mm.npz\n"
+      "  humanml3d  dataset root with new_joints/, new_joint_vecs/, texts/ and <split>.txt; keeps\n"
+      "             40 <= T < 200 frames and from/to segments as the reference dataset does\n"
+      "             unihm-eval convert --from humanml3d HumanML3D/ --split test --out gt.npz\n"
+      "  mld        folder of <name>.npy (T, 22, 3); captions from <name>.txt or --captions\n"
+      "             unihm-eval convert --from mld samples/ --out mld.npz\n"
+      "  omomo      (or chois) one .npz per sequence (trans, root_orient, pose_body, obj_*), or folders\n"
+      "             of them; z-up -> y-up, 30 fps, joints by SMPL forward kinematics\n"
+      "             unihm-eval convert --from omomo seqs/ --out omomo.npz\n\n"
+      "--captions FILE for t2m-gpt and mld: lines 'name<TAB>caption'. baselines/*.hpp document each layout.\n"
+      "Exit codes: 0 written, 2 bad input (the message names the file and the key; nothing is written).");
+  cmd->add_option("--from", o->from, std::string("adapter: ") + kAdapters)
+      ->required()
+      ->check(CLI::IsMember({"mdm", "t2m-gpt", "momask", "humanml3d", "mld", "omomo", "chois"}));
+  cmd->add_option("inputs", o->inputs, "input file(s) or folder(s)")->required();
+  cmd->add_option("--out", o->out, "motion set .npz to write")->required();
+  auto* cap = cmd->add_option("--captions", o->captions, "captions/prompts file (t2m-gpt, mld, momask)");
+  auto* split = cmd->add_option("--split", o->split, "humanml3d: split name (<root>/<split>.txt) or a split file path")
+                    ->capture_default_str();
+  auto* minf = cmd->add_option("--min-frames", o->min_frames, "humanml3d: keep motions with T >= this")
+                   ->capture_default_str();
+  auto* maxf = cmd->add_option("--max-frames", o->max_frames, "humanml3d: keep motions with T < this")
+                   ->capture_default_str();
+  cmd->add_flag("--no-segments", o->no_segments, "humanml3d: ignore captions of from/to segments");
+  cmd->add_flag("--ik", o->ik, "momask: read the foot-IK files sample{k}_repeat{r}_len{L}_ik.npy");
+  cmd->add_flag("--fold-object-scale", o->fold_object_scale,
+                "omomo/chois: store object_rot = s R when obj_scale != 1 (default: scale must be 1)");
+  cmd->callback([o, cap, split, minf, maxf, &action] {
+    o->captions_given = cap->count() > 0;
+    o->split_given = split->count() > 0;
+    o->frames_given = minf->count() > 0 || maxf->count() > 0;
+    action = [o] { return run_convert(*o); };
+  });
+}
+
 }  // namespace unihm::cli

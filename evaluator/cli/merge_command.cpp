@@ -1,6 +1,47 @@
-// Placeholder: the verb is registered when it lands (until then `unihm-eval merge` does not exist).
+// `unihm-eval merge`: score the shards of a run made with `score --shard i/n` on many machines.
+#include <fmt/format.h>
+
 #include "evaluator/cli/commands.hpp"
+#include "evaluator/cli/progress.hpp"
+#include "evaluator/cli/report_output.hpp"
+#include "evaluator/cli/score_options.hpp"
+#include "evaluator/shards.hpp"
 
 namespace unihm::cli {
-void add_merge_command(CLI::App&, Action&) {}
+
+namespace {
+struct MergeOptions {
+  ScoreOptions score;
+  std::vector<std::string> shards;
+};
+
+int run_merge(const MergeOptions& o) {
+  auto in = load_score_inputs(o.score);
+  const auto embeddings =
+      load_shards(o.shards, shard_fingerprint(in->gt, in->models, *in->extractor, in->settings));
+  ProgressBar bar(!o.score.quiet);
+  ScoreReport report = run_protocol(in->gt, in->models, *in->extractor, in->settings,
+                                    [&](int d, int t, const std::string& w) { bar.update(d, t, w); }, nullptr,
+                                    embeddings.get());
+  bar.update(0, 0, "");
+  report.driver = o.score.driver;
+  emit_report(report, in->labels, o.score.out, o.score.decimals);
+  return 0;
+}
+}  // namespace
+
+void add_merge_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<MergeOptions>();
+  CLI::App* cmd = app.add_subcommand("merge", "Score the shards of a run made with `score --shard i/n`");
+  cmd->footer(
+      "Give the shard files and exactly the options and inputs the shards were made with; the result is\n"
+      "that of one `score` run, bit for bit. Example (two machines, then one merge):\n"
+      "  unihm-eval score --gt gt.npz --gen mine.npz --shard 0/2 --out s0.npz   # machine A\n"
+      "  unihm-eval score --gt gt.npz --gen mine.npz --shard 1/2 --out s1.npz   # machine B\n"
+      "  unihm-eval merge s0.npz s1.npz --gt gt.npz --gen mine.npz --out results.json");
+  cmd->add_option("shards", o->shards, "shard files (.npz), any order")->required();
+  add_protocol_options(cmd, o->score);
+  cmd->callback([o, &action] { action = [o] { return run_merge(*o); }; });
+}
+
 }  // namespace unihm::cli

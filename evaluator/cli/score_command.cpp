@@ -9,54 +9,101 @@
 #include "evaluator/input_error.hpp"
 #include "evaluator/motion_set.hpp"
 #include "evaluator/protocol_draws.hpp"
+#include "evaluator/cli/score_options.hpp"
+#include "evaluator/shards.hpp"
 
 namespace unihm::cli {
 
 namespace {
-struct ScoreOptions {
-  std::string gt, features = "kinetic", out, dataset, commit, driver = "t2m", replay, dump_draws, glove_vectors,
-      glove_words;
-  std::vector<std::string> gen, labels, mm;
-  ProtocolSettings protocol;
-  bool no_crops = false, quiet = false;
-  int decimals = 3;
-};
-
 int run_score(const ScoreOptions& o) {
+  auto in = load_score_inputs(o);
+  ProgressBar bar(!o.quiet);
+  const auto progress = [&](int d, int t, const std::string& w) { bar.update(d, t, w); };
+  if (!o.shard.empty()) {  // embed this shard's items only; `merge` scores the shards
+    if (o.out.empty()) throw InputError("", "--out", "--shard needs --out SHARD.npz");
+    const NpzArchive shard = embed_shard(in->gt, in->models, *in->extractor, in->settings, parse_shard(o.shard), progress);
+    bar.update(0, 0, "");
+    save_npz(o.out, shard);
+    fmt::print("shard {} written to {}\n", o.shard, o.out);
+    return 0;
+  }
+  std::unique_ptr<ProtocolDraws> draws =
+      o.replay.empty() ? make_stream_draws(in->settings.seed) : make_replay_draws(o.replay, in->settings.replications);
+  RecordingDraws recorder(std::move(draws), in->settings.replications);
+  ScoreReport report = run_protocol(in->gt, in->models, *in->extractor, in->settings, progress, &recorder);
+  bar.update(0, 0, "");
+  report.driver = o.driver;
+  if (!o.dump_draws.empty()) recorder.write(o.dump_draws);
+  emit_report(report, in->labels, o.out, o.decimals);
+  return 0;
+}
+}  // namespace
+
+void add_protocol_options(CLI::App* cmd, ScoreOptions& o) {
+  cmd->add_option("--gt", o.gt, "ground-truth motion set (.npz)")->required();
+  cmd->add_option("--gen", o.gen, "generated motion set(s) (.npz), one table row each")->required();
+  cmd->add_option("--label", o.labels, "row label per --gen file (default: the file name)");
+  cmd->add_option("--mm", o.mm,
+                  "multimodality set per --gen file, in the same order: repeated generations with a 'group' key "
+                  "naming the prompt of each motion");
+  cmd->add_option("--features", o.features,
+                  "embedding: 'kinetic' or 'geometric' (weight-free features, README documents each dimension), "
+                  "'embedded' (the synthetic benchmark's trained evaluator), or an evaluator .safetensors file "
+                  "(tools/convert_t2m_evaluator.py makes one from finest.tar)")
+      ->capture_default_str();
+  cmd->add_option("--evaluator", o.features, "an evaluator .safetensors file (the same as --features FILE)");
+  cmd->add_option("--glove-vectors", o.glove_vectors, "our_vab_data.npy, for the evaluator's text side");
+  cmd->add_option("--glove-words", o.glove_words, "the GloVe word list as text, one word per line (README)");
+  cmd->add_option("--replications", o.protocol.replications, "protocol replications")->capture_default_str();
+  cmd->add_option("--seed", o.protocol.seed, "seed of every random stream (crops, captions, pairs)")
+      ->capture_default_str();
+  cmd->add_option("--batch-size", o.protocol.batch_size, "R-precision batch size (part of the metric)")
+      ->capture_default_str();
+  cmd->add_option("--diversity-times", o.protocol.diversity_times, "diversity pairs")->capture_default_str();
+  cmd->add_option("--mm-times", o.protocol.multimodality_times, "multimodality pairs per prompt")
+      ->capture_default_str();
+  cmd->add_option("--driver", o.driver,
+                  "reference driver: t2m (separate ground-truth pass), mdm (t2m + first 1024 generated items), "
+                  "t2m-gpt | momask | mld | paired (each generated item paired with its ground-truth item's crop "
+                  "pass and caption)")
+      ->capture_default_str();
+  cmd->add_option("--max-generated", o.protocol.max_generated, "score only the first N generated items (0: all)")
+      ->capture_default_str();
+  cmd->add_option("--replay", o.replay,
+                  "read crops, caption choices and diversity/multimodality pairs from this .npz instead of drawing "
+                  "them (README: 'Replaying a reference run')");
+  cmd->add_option("--dump-draws", o.dump_draws, "write every choice this run made to this .npz (replay format)");
+  cmd->add_flag("--no-crops", o.no_crops, "embed whole motions instead of the protocol's random crops");
+  cmd->add_option("--dataset", o.dataset, "dataset label for the results file");
+  cmd->add_option("--commit", o.commit, "git commit of the scored model, recorded in the results");
+  cmd->add_option("--out", o.out, "results JSON to write (written only when scoring succeeds)");
+  cmd->add_option("--decimals", o.decimals, "decimals in the terminal table")->capture_default_str();
+  cmd->add_flag("--quiet", o.quiet, "no progress bar");
+}
+
+std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o) {
   if (!o.labels.empty() && o.labels.size() != o.gen.size())
     throw InputError("", "--label", fmt::format("{} labels for {} --gen files", o.labels.size(), o.gen.size()));
   if (o.mm.size() > o.gen.size())
     throw InputError("", "--mm", fmt::format("{} --mm files for {} --gen files", o.mm.size(), o.gen.size()));
-  auto extractor = make_feature_extractor(o.features, o.glove_vectors, o.glove_words);
-  const MotionSet gt = load_motion_set(o.gt);
-  std::vector<MotionSet> gens, mms;
-  gens.reserve(o.gen.size());
-  mms.reserve(o.mm.size());
-  for (const auto& path : o.gen) gens.push_back(load_motion_set(path));
-  for (const auto& path : o.mm) mms.push_back(load_motion_set(path));
-
-  std::vector<ModelInput> models;
-  RunLabels labels{o.dataset, o.commit, o.gt, o.gen, o.mm};
-  for (std::size_t i = 0; i < gens.size(); ++i) {
+  auto in = std::make_unique<ScoreInputs>();
+  in->extractor = make_feature_extractor(o.features, o.glove_vectors, o.glove_words);
+  in->gt = load_motion_set(o.gt);
+  in->gens.reserve(o.gen.size());
+  in->mms.reserve(o.mm.size());
+  for (const auto& path : o.gen) in->gens.push_back(load_motion_set(path));
+  for (const auto& path : o.mm) in->mms.push_back(load_motion_set(path));
+  in->labels = RunLabels{o.dataset, o.commit, o.gt, o.gen, o.mm};
+  for (std::size_t i = 0; i < in->gens.size(); ++i) {
     const std::string label = o.labels.empty() ? std::filesystem::path(o.gen[i]).stem().string() : o.labels[i];
-    models.push_back({label, &gens[i], i < mms.size() ? &mms[i] : nullptr});
+    in->models.push_back({label, &in->gens[i], i < in->mms.size() ? &in->mms[i] : nullptr});
   }
-  ProtocolSettings settings = o.protocol;
-  settings.random_crops = !o.no_crops;
-  apply_driver_preset(o.driver, settings);
-  std::unique_ptr<ProtocolDraws> draws =
-      o.replay.empty() ? make_stream_draws(settings.seed) : make_replay_draws(o.replay, settings.replications);
-  RecordingDraws recorder(std::move(draws), settings.replications);
-  ProgressBar bar(!o.quiet);
-  ScoreReport report = run_protocol(gt, models, *extractor, settings,
-                                    [&](int d, int t, const std::string& w) { bar.update(d, t, w); }, &recorder);
-  bar.update(0, 0, "");
-  report.driver = o.driver;
-  if (!o.dump_draws.empty()) recorder.write(o.dump_draws);
-  emit_report(report, labels, o.out, o.decimals);
-  return 0;
+  in->settings = o.protocol;
+  in->settings.random_crops = !o.no_crops;
+  apply_driver_preset(o.driver, in->settings);
+  return in;
 }
-}  // namespace
+
 
 void add_score_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<ScoreOptions>();
@@ -67,45 +114,9 @@ void add_score_command(CLI::App& app, Action& action) {
       "for every set, embeds them, and scores FID against a fresh ground-truth pass; diversity and\n"
       "multimodality pairs follow numpy's legacy stream seeded once with --seed. Exit codes: 0 success,\n"
       "2 bad input (the message names the file, the key and the sample).");
-  cmd->add_option("--gt", o->gt, "ground-truth motion set (.npz)")->required();
-  cmd->add_option("--gen", o->gen, "generated motion set(s) (.npz), one table row each")->required();
-  cmd->add_option("--label", o->labels, "row label per --gen file (default: the file name)");
-  cmd->add_option("--mm", o->mm,
-                  "multimodality set per --gen file, in the same order: repeated generations with a 'group' key "
-                  "naming the prompt of each motion");
-  cmd->add_option("--features", o->features,
-                  "embedding: 'kinetic' or 'geometric' (weight-free features, README documents each dimension), "
-                  "'embedded' (the synthetic benchmark's trained evaluator), or an evaluator .safetensors file "
-                  "(tools/convert_t2m_evaluator.py makes one from finest.tar)")
-      ->capture_default_str();
-  cmd->add_option("--evaluator", o->features, "an evaluator .safetensors file (the same as --features FILE)");
-  cmd->add_option("--glove-vectors", o->glove_vectors, "our_vab_data.npy, for the evaluator's text side");
-  cmd->add_option("--glove-words", o->glove_words, "the GloVe word list as text, one word per line (README)");
-  cmd->add_option("--replications", o->protocol.replications, "protocol replications")->capture_default_str();
-  cmd->add_option("--seed", o->protocol.seed, "seed of every random stream (crops, captions, pairs)")
-      ->capture_default_str();
-  cmd->add_option("--batch-size", o->protocol.batch_size, "R-precision batch size (part of the metric)")
-      ->capture_default_str();
-  cmd->add_option("--diversity-times", o->protocol.diversity_times, "diversity pairs")->capture_default_str();
-  cmd->add_option("--mm-times", o->protocol.multimodality_times, "multimodality pairs per prompt")
-      ->capture_default_str();
-  cmd->add_option("--driver", o->driver,
-                  "reference driver: t2m (separate ground-truth pass), mdm (t2m + first 1024 generated items), "
-                  "t2m-gpt | momask | mld | paired (each generated item paired with its ground-truth item's crop "
-                  "pass and caption)")
-      ->capture_default_str();
-  cmd->add_option("--max-generated", o->protocol.max_generated, "score only the first N generated items (0: all)")
-      ->capture_default_str();
-  cmd->add_option("--replay", o->replay,
-                  "read crops, caption choices and diversity/multimodality pairs from this .npz instead of drawing "
-                  "them (README: 'Replaying a reference run')");
-  cmd->add_option("--dump-draws", o->dump_draws, "write every choice this run made to this .npz (replay format)");
-  cmd->add_flag("--no-crops", o->no_crops, "embed whole motions instead of the protocol's random crops");
-  cmd->add_option("--dataset", o->dataset, "dataset label for the results file");
-  cmd->add_option("--commit", o->commit, "git commit of the scored model, recorded in the results");
-  cmd->add_option("--out", o->out, "results JSON to write (written only when scoring succeeds)");
-  cmd->add_option("--decimals", o->decimals, "decimals in the terminal table")->capture_default_str();
-  cmd->add_flag("--quiet", o->quiet, "no progress bar");
+  add_protocol_options(cmd, *o);
+  cmd->add_option("--shard", o->shard,
+                  "embed only shard i of n (\"i/n\") and write it to --out; `unihm-eval merge` scores the shards");
   cmd->callback([o, &action] { action = [o] { return run_score(*o); }; });
 }
 

@@ -1,6 +1,67 @@
-// Placeholder: the verb is registered when it lands (until then `unihm-eval table` does not exist).
+// `unihm-eval table`: results files in, a paper table (Markdown, LaTeX, CSV) out.
+#include <fmt/format.h>
+
+#include <cstdio>
+
 #include "evaluator/cli/commands.hpp"
+#include "evaluator/input_error.hpp"
+#include "reports/html_report.hpp"
+#include "reports/paper_table.hpp"
+#include "reports/results_reader.hpp"
 
 namespace unihm::cli {
-void add_table_command(CLI::App&, Action&) {}
+
+namespace {
+struct TableCommandOptions {
+  std::vector<std::string> results;
+  std::string format = "markdown", layout = "t2m", columns, out;
+  bool columns_given = false;
+  int decimals = 3;
+};
+
+int run_table(const TableCommandOptions& o) {
+  TableOptions t;
+  t.format = parse_table_format(o.format);
+  t.layout = parse_table_layout(o.layout);
+  if (o.columns_given) t.columns = split_columns(o.columns);
+  t.decimals = o.decimals;
+  const auto files = load_results_files(o.results);
+  const std::string text = render_paper_table(files, t);  // every check happens before anything is written
+  if (o.out.empty()) {
+    fmt::print("{}", text);
+  } else {
+    write_text_file(o.out, text);
+  }
+  return 0;
+}
+}  // namespace
+
+void add_table_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<TableCommandOptions>();
+  CLI::App* cmd = app.add_subcommand("table", "Render results files as a paper table (Markdown, LaTeX or CSV)");
+  cmd->footer(
+      "Examples:\n"
+      "  unihm-eval table results/*.json --format markdown\n"
+      "  unihm-eval table results/*.json --format latex --layout hoi --out table.tex\n"
+      "  unihm-eval table a.json b.json --format csv --columns fid,r_precision_top1,diversity\n\n"
+      "Rows: every row of every file in order; the ground-truth row once, first (from the first file that has\n"
+      "one). Cells are mean±ci95 ('-' when a row lacks the metric). The best model value per column is bold\n"
+      "(Markdown **...**, LaTeX \\textbf): lowest FID/MMD/Collision, highest R-Precision/MModality/Contact,\n"
+      "Diversity closest to the ground truth; values equal as printed are ties and all are marked; the\n"
+      "ground-truth row is never marked. Layouts: t2m = R-Precision Top-1 Top-2 Top-3 | FID | MMD | Diversity |\n"
+      "MModality (UniHM Table I); hoi adds Collision | Contact; scene adds Collision | Contact | Collision_s.\n"
+      "LaTeX needs \\usepackage{booktabs}. CSV has <metric>_mean and <metric>_ci95 columns at full precision.\n"
+      "Exit codes: 0 success, 2 bad input (the message names the file and the key; nothing is written).");
+  cmd->add_option("results", o->results, "results JSON files (unihm-eval score/demo --out)")->required();
+  cmd->add_option("--format", o->format, "markdown | latex | csv")->capture_default_str();
+  cmd->add_option("--layout", o->layout, "t2m | hoi | scene: the paper's column sets")->capture_default_str();
+  cmd->add_option("--columns", o->columns,
+                  "comma-separated metric names replacing the layout's columns, e.g. fid,r_precision_top1")
+      ->each([o](const std::string&) { o->columns_given = true; });
+  cmd->add_option("--decimals", o->decimals, "decimals of means and CIs (0..9; CSV prints full precision)")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "file to write (default: standard output)");
+  cmd->callback([o, &action] { action = [o] { return run_table(*o); }; });
+}
+
 }  // namespace unihm::cli

@@ -1,6 +1,159 @@
-// Placeholder: the verb is registered when it lands (until then `unihm-eval track` does not exist).
+// `unihm-eval track`: the result history per commit (reports/history.hpp): add, check, plot.
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include "evaluator/cli/commands.hpp"
+#include "evaluator/input_error.hpp"
+#include "reports/history.hpp"
 
 namespace unihm::cli {
-void add_track_command(CLI::App&, Action&) {}
+
+namespace {
+struct TrackOptions {
+  std::string db, results, commit, model, metric, against, out;
+  bool no_verify_commit = false, quiet = false;
+};
+
+constexpr const char* kRule =
+    "Decision rule (track check): the newest run is compared with the --against run on the mean and the\n"
+    "95% confidence interval (ci95) over each run's replications.\n"
+    "  lower is better (fid, matching_score):  REGRESSION when new_mean - ref_mean > ci95_new + ci95_ref\n"
+    "  higher is better (r_precision_*):       REGRESSION when ref_mean - new_mean > ci95_new + ci95_ref\n"
+    "  closer to ground truth (diversity, multimodality): the same as lower is better, on the distance\n"
+    "      d = |value - gt| per replication (gt: that run's ground-truth row), mean and ci95 of d\n"
+    "That is, the intervals mean +- ci95 do not overlap, in the bad direction. The mirror case is an\n"
+    "improvement; anything else is no significant change. Exit 1 on a regression, else 0.";
+
+std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such results file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot read");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int run_add(const TrackOptions& o) {
+  const std::string bytes = read_file(o.results);
+  nlohmann::ordered_json results;
+  try {
+    results = nlohmann::ordered_json::parse(bytes);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(o.results, "", std::string("not valid JSON: ") + e.what());
+  }
+  History::validate_results(results, o.results, o.model);  // before the database is created or touched
+  std::string commit;
+  if (!o.commit.empty()) {
+    if (o.no_verify_commit) {
+      commit = o.commit;
+    } else {
+      const auto full = git_resolve_commit(o.commit);
+      if (!full)
+        throw InputError("", "--commit",
+                         fmt::format("git does not know commit '{}' here (`git rev-parse --verify {}^{{commit}}` "
+                                     "failed); pass --no-verify-commit to record it anyway",
+                                     o.commit, o.commit));
+      commit = *full;
+    }
+  } else if (results.contains("commit") && results["commit"].is_string() &&
+             !results["commit"].get<std::string>().empty()) {
+    commit = results["commit"].get<std::string>();
+  } else {
+    const auto head = git_resolve_commit("HEAD");
+    if (!head)
+      throw InputError(o.results, "commit",
+                       "null, --commit not given, and `git rev-parse HEAD` failed here: pass --commit SHA");
+    commit = *head;
+  }
+  std::error_code ec;
+  const bool fresh = !std::filesystem::exists(o.db, ec);
+  std::int64_t id = 0;
+  try {
+    History h = History::open(o.db, true);
+    id = h.add(results, commit, o.results, o.model, sha256_hex(bytes));
+  } catch (...) {
+    if (fresh)  // leave no empty database behind
+      for (const char* suffix : {"", "-wal", "-shm", "-journal"}) std::filesystem::remove(o.db + suffix, ec);
+    throw;
+  }
+  if (!o.quiet) fmt::print("track add: {} recorded as run {} of commit {} in {}\n", o.results, id, commit, o.db);
+  return 0;
+}
+
+int run_check(const TrackOptions& o) {
+  History h = History::open(o.db, false);
+  const CheckDecision d = h.check(o.metric, o.model, o.against);
+  fmt::print("{}", format_check_decision(d));
+  std::fflush(stdout);
+  return d.regression ? 1 : 0;
+}
+
+int run_plot(const TrackOptions& o) {
+  const std::string ext = std::filesystem::path(o.out).extension().string();
+  if (ext != ".svg" && ext != ".html" && ext != ".htm")
+    throw InputError(o.out, "--out", "must end in .svg or .html");
+  History h = History::open(o.db, false);
+  const std::string text = ext == ".svg" ? h.plot_svg(o.metric, o.model) : h.plot_html(o.metric, o.model);
+  write_text_atomically(o.out, text);
+  if (!o.quiet) fmt::print("track plot: wrote {}\n", o.out);
+  return 0;
+}
+}  // namespace
+
+void add_track_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<TrackOptions>();
+  CLI::App* cmd = app.add_subcommand("track", "Result history per commit: add results, check for a regression, plot");
+  cmd->require_subcommand(1);
+  cmd->footer(
+      std::string("Examples:\n"
+                  "  unihm-eval track add --db history.sqlite results.json\n"
+                  "  unihm-eval track check --db history.sqlite --metric fid --against previous\n"
+                  "  unihm-eval track plot --db history.sqlite --metric fid --out fid.html\n\n") +
+      kRule + "\n\nExit codes: 0 ok, 1 a regression (check), 2 bad input (nothing written).");
+
+  CLI::App* add = cmd->add_subcommand("add", "Record a results JSON as a run of a commit (one transaction)");
+  add->footer(
+      "Example:\n  unihm-eval track add --db history.sqlite results.json --commit $(git rev-parse HEAD)\n\n"
+      "The commit is --commit (checked with `git rev-parse --verify SHA^{commit}` unless --no-verify-commit),\n"
+      "else the results file's `commit`, else `git rev-parse HEAD` in the current directory. The database is\n"
+      "created when missing. A bad results file (another format_version, a missing field) is exit 2 and\n"
+      "nothing is written.");
+  add->add_option("--db", o->db, "history database (SQLite; created when missing)")->required();
+  add->add_option("results", o->results, "results JSON written by `unihm-eval score`")->required();
+  add->add_option("--commit", o->commit, "git commit the results belong to (sha or any revision git knows)");
+  add->add_flag("--no-verify-commit", o->no_verify_commit, "record --commit as given, without asking git");
+  add->add_option("--model", o->model, "record only this row (and the ground-truth rows)");
+  add->add_flag("--quiet", o->quiet, "print nothing on success");
+  add->callback([o, &action] { action = [o] { return run_add(*o); }; });
+
+  CLI::App* check = cmd->add_subcommand("check", "Compare the newest run with an earlier one; exit 1 on a real regression");
+  check->footer(std::string("Example:\n  unihm-eval track check --db history.sqlite --metric fid --against previous\n\n") +
+                kRule +
+                "\n\n--against takes a commit sha or a unique prefix of one in the database (its newest run before\n"
+                "the newest run), or 'previous' (the run before the newest with this model and metric). The model\n"
+                "defaults to the newest run's first non-ground-truth row.");
+  check->add_option("--db", o->db, "history database")->required();
+  check->add_option("--metric", o->metric, "metric name, e.g. fid, r_precision_top1, diversity")->required();
+  check->add_option("--model", o->model, "row label (default: the newest run's first non-ground-truth row)");
+  check->add_option("--against", o->against, "commit sha / prefix in the database, or 'previous'")->required();
+  check->callback([o, &action] { action = [o] { return run_check(*o); }; });
+
+  CLI::App* plot = cmd->add_subcommand("plot", "Plot a metric over commits with its 95% CI band (.svg or .html)");
+  plot->footer(
+      "Example:\n  unihm-eval track plot --db history.sqlite --metric fid --out fid.svg\n\n"
+      "One point per run in the order added, labelled with the commit's short sha; the band is mean +- ci95.\n"
+      "The .html file is self-contained (inline SVG and a table, no external resources).");
+  plot->add_option("--db", o->db, "history database")->required();
+  plot->add_option("--metric", o->metric, "metric name, e.g. fid")->required();
+  plot->add_option("--model", o->model, "row label (default: the newest run's first non-ground-truth row)");
+  plot->add_option("--out", o->out, "output file: .svg or .html (written only on success)")->required();
+  plot->add_flag("--quiet", o->quiet, "print nothing on success");
+  plot->callback([o, &action] { action = [o] { return run_plot(*o); }; });
+}
+
 }  // namespace unihm::cli

@@ -1,0 +1,136 @@
+// HumanML3D dataset root -> ground-truth motion set (layout in humanml3d_folder.hpp).
+#include "baselines/humanml3d_folder.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "baselines/joint_sequences.hpp"
+#include "evaluator/caption_tokens.hpp"
+#include "evaluator/input_error.hpp"
+#include "evaluator/npy.hpp"
+
+namespace fs = std::filesystem;
+
+namespace unihm::baselines {
+
+std::string HumanML3DConversion::summary() const {
+  return fmt::format(
+      "{} items from {} ids: {} ids dropped for their length, {} without a whole-motion caption; {} segment "
+      "items kept, {} segments dropped for their length",
+      set.num_motions, ids, dropped_length, dropped_no_caption, segment_items, dropped_segments);
+}
+
+HumanML3DConversion convert_humanml3d(const std::string& root, const HumanML3DOptions& o) {
+  if (o.min_frames < 1 || o.max_frames <= o.min_frames)
+    throw InputError(root, "", fmt::format("need 1 <= min_frames < max_frames, got {} and {}", o.min_frames,
+                                           o.max_frames));
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw InputError(root, "", "not a folder (or it does not exist)");
+  const bool split_is_path = o.split.find('/') != std::string::npos ||
+                             (o.split.size() > 4 && o.split.compare(o.split.size() - 4, 4, ".txt") == 0);
+  const std::string split_path = split_is_path ? o.split : (fs::path(root) / (o.split + ".txt")).string();
+  const std::vector<std::string> ids = read_text_lines(split_path);
+  if (ids.empty()) throw InputError(split_path, "", "the split file lists no ids");
+
+  HumanML3DConversion out;
+  out.ids = static_cast<std::int64_t>(ids.size());
+  std::vector<JointSequence> items;
+  std::vector<std::vector<float>> features;  // per item, (T, 263)
+  const int dim = 263;
+  for (const auto& id : ids) {
+    const std::string jpath = (fs::path(root) / "new_joints" / (id + ".npy")).string();
+    const std::string vpath = (fs::path(root) / "new_joint_vecs" / (id + ".npy")).string();
+    const std::string tpath = (fs::path(root) / "texts" / (id + ".txt")).string();
+    for (const auto& p : {jpath, vpath, tpath})
+      if (!fs::is_regular_file(p, ec))
+        throw InputError(p, "", fmt::format("missing file for id '{}' of {}", id, split_path));
+    std::int64_t frames = 0;
+    std::vector<float> joints = load_joint_npy(jpath, false, frames);
+    NpyArray vec = load_npy(vpath);
+    if (!vec.is_floating() || vec.shape.size() != 2 || vec.shape[1] != dim)
+      throw InputError(vpath, "<npy>",
+                       fmt::format("expected float (T, 263) HumanML3D features, got {} with {} dims", vec.dtype_name(),
+                                   vec.shape.size()));
+    if (vec.shape[0] != frames)
+      throw InputError(vpath, "<npy>",
+                       fmt::format("{} frames but {} has {} (HumanML3D's joints and vectors have the same T)",
+                                   vec.shape[0], jpath, frames));
+    std::vector<float> feats = vec.to_float32();
+    for (std::size_t i = 0; i < feats.size(); ++i)
+      if (!std::isfinite(feats[i]))
+        throw InputError(vpath, "<npy>", fmt::format("non-finite value at frame {}, dim {}", i / dim, i % dim));
+    if (frames < o.min_frames || frames >= o.max_frames) {
+      ++out.dropped_length;
+      continue;
+    }
+    std::vector<std::string> lines = read_text_lines(tpath);
+    if (lines.empty()) throw InputError(tpath, "", "no caption lines");
+    std::vector<std::string> whole;
+    std::vector<JointSequence> segs;
+    std::vector<std::vector<float>> seg_feats;
+    for (std::size_t l = 0; l < lines.size(); ++l) {
+      CaptionLine c = parse_caption_line(lines[l], tpath, static_cast<std::int64_t>(l + 1));
+      if (c.covers_whole_motion()) {
+        whole.push_back(lines[l]);
+        continue;
+      }
+      if (!o.segments) continue;
+      const double from = std::isnan(c.start) ? 0.0 : c.start, to = std::isnan(c.end) ? 0.0 : c.end;
+      // numpy slice motion[int(from*20) : int(to*20)] (truncation toward zero, clamped to [0, T]).
+      auto clamp_index = [frames](double x) {
+        auto i = static_cast<std::int64_t>(x);
+        if (i < 0) i = std::max<std::int64_t>(0, frames + i);
+        return std::min(i, frames);
+      };
+      const std::int64_t b = clamp_index(from * 20.0), e = clamp_index(to * 20.0);
+      const std::int64_t len = std::max<std::int64_t>(0, e - b);
+      if (len < o.min_frames || len >= o.max_frames) {
+        ++out.dropped_segments;
+        continue;
+      }
+      JointSequence s;
+      s.file = tpath;
+      s.frames = len;
+      s.joints.assign(joints.begin() + b * kNumJoints * 3, joints.begin() + e * kNumJoints * 3);
+      s.texts = {lines[l]};
+      segs.push_back(std::move(s));
+      seg_feats.emplace_back(feats.begin() + b * dim, feats.begin() + e * dim);
+    }
+    if (!whole.empty()) {
+      JointSequence s;
+      s.file = jpath;
+      s.frames = frames;
+      s.joints = std::move(joints);
+      s.texts = std::move(whole);
+      items.push_back(std::move(s));
+      features.push_back(std::move(feats));
+    } else {
+      ++out.dropped_no_caption;
+    }
+    out.segment_items += static_cast<std::int64_t>(segs.size());
+    for (std::size_t k = 0; k < segs.size(); ++k) {
+      items.push_back(std::move(segs[k]));
+      features.push_back(std::move(seg_feats[k]));
+    }
+  }
+  if (items.empty())
+    throw InputError(split_path, "",
+                     fmt::format("no motion of the split has {} <= T < {} frames and a caption", o.min_frames,
+                                 o.max_frames));
+  std::int64_t t_max = 0;
+  for (const auto& s : items) t_max = std::max(t_max, s.frames);
+  std::vector<float> packed(items.size() * static_cast<std::size_t>(t_max) * dim, 0.0f);
+  for (std::size_t i = 0; i < items.size(); ++i)
+    std::copy(features[i].begin(), features[i].end(), packed.begin() + static_cast<std::ptrdiff_t>(i * t_max * dim));
+  const std::int64_t n = static_cast<std::int64_t>(items.size());
+  out.set = pack_joint_sequences(std::move(items), 20.0, root);
+  out.set.extras["features"] = NpyArray::from_float32({n, t_max, dim}, packed.data());
+  validate_motion_set(out.set, root);
+  return out;
+}
+
+}  // namespace unihm::baselines

@@ -1,0 +1,184 @@
+#include "evaluator/shards.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <map>
+
+#include "evaluator/input_error.hpp"
+
+namespace unihm {
+
+namespace {
+
+std::string motion_key(int rep, std::uint64_t pass) { return fmt::format("motion_r{}_p{}", rep, pass); }
+std::string text_key(int rep, std::uint64_t pass) { return fmt::format("text_r{}_p{}", rep, pass); }
+
+std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t n, ShardSpec s) {
+  return {n * s.index / s.count, n * (s.index + 1) / s.count};
+}
+
+// The first max_generated items of generated sets, as the protocol's rows use them.
+std::vector<MotionSet> limited_sets(const std::vector<ModelInput>& models, const ProtocolSettings& s) {
+  std::vector<MotionSet> out;
+  for (const auto& m : models) {
+    if (s.max_generated <= 0 || m.motions->num_motions <= s.max_generated) continue;
+    std::vector<std::int64_t> first(static_cast<std::size_t>(s.max_generated));
+    for (std::int64_t i = 0; i < s.max_generated; ++i) first[i] = i;
+    out.push_back(m.motions->subset(first));
+  }
+  return out;
+}
+
+// Embeds the shard's slice of each set; slices are built once per set so extractor caches stay valid.
+class ShardSlicer {
+ public:
+  ShardSlicer(FeatureExtractor& fx, ComputedEmbeddings& computed, ShardSpec shard)
+      : fx_(fx), computed_(computed), shard_(shard) {}
+
+  RowMatrixF motions(const MotionSet& set, int rep, std::uint64_t pass) {
+    const auto [a, b] = shard_range(set.num_motions, shard_);
+    const auto all = computed_.crops(set, rep, pass);
+    return fx_.embed_motions(slice(set), std::vector<Crop>(all.begin() + a, all.begin() + b));
+  }
+  RowMatrixF texts(const MotionSet& texts_of, int rep, std::uint64_t pass) {
+    const auto [a, b] = shard_range(texts_of.num_motions, shard_);
+    const auto all = computed_.captions(texts_of, rep, pass);
+    return fx_.embed_texts(std::vector<std::string>(all.begin() + a, all.begin() + b));
+  }
+
+ private:
+  const MotionSet& slice(const MotionSet& set) {
+    auto it = slices_.find(&set);
+    if (it != slices_.end()) return it->second;
+    const auto [a, b] = shard_range(set.num_motions, shard_);
+    std::vector<std::int64_t> idx;
+    for (std::int64_t i = a; i < b; ++i) idx.push_back(i);
+    return slices_.emplace(&set, set.subset(idx)).first->second;
+  }
+  FeatureExtractor& fx_;
+  ComputedEmbeddings& computed_;
+  ShardSpec shard_;
+  std::map<const MotionSet*, MotionSet> slices_;
+};
+
+NpyArray as_npy(const RowMatrixF& m) { return NpyArray::from_float32({m.rows(), m.cols()}, m.data()); }
+
+class ShardedEmbeddings : public PassEmbeddings {
+ public:
+  explicit ShardedEmbeddings(std::vector<std::pair<std::string, NpzArchive>> shards) : shards_(std::move(shards)) {}
+  bool has_texts() const override {
+    for (const auto& [key, _] : shards_.front().second)
+      if (key.rfind("text_", 0) == 0) return true;
+    return false;
+  }
+  RowMatrixF motions(const MotionSet& set, int rep, std::uint64_t pass) override {
+    return gather(motion_key(rep, pass), set.num_motions);
+  }
+  RowMatrixF texts(const MotionSet& texts_of, int rep, std::uint64_t pass) override {
+    return gather(text_key(rep, pass), texts_of.num_motions);
+  }
+
+ private:
+  RowMatrixF gather(const std::string& key, std::int64_t rows) const {
+    std::vector<float> values;
+    std::int64_t got = 0, cols = 0;
+    for (const auto& [path, archive] : shards_) {
+      auto it = archive.find(key);
+      if (it == archive.end()) throw InputError(path, key, "missing from the shard: was it made with other settings?");
+      if (it->second.shape.size() != 2) throw InputError(path, key, "expected a 2-d array");
+      const auto part = it->second.to_float32();
+      values.insert(values.end(), part.begin(), part.end());
+      got += it->second.shape[0];
+      cols = it->second.shape[1];
+    }
+    if (got != rows)
+      throw InputError(shards_.front().first, key, fmt::format("shards hold {} items, the set has {}", got, rows));
+    return Eigen::Map<const RowMatrixF>(values.data(), rows, cols);
+  }
+  std::vector<std::pair<std::string, NpzArchive>> shards_;  // in shard order
+};
+
+}  // namespace
+
+ShardSpec parse_shard(const std::string& text) {
+  ShardSpec s;
+  char slash = 0;
+  if (std::sscanf(text.c_str(), "%d%c%d", &s.index, &slash, &s.count) != 3 || slash != '/' || s.count < 1 ||
+      s.index < 0 || s.index >= s.count)
+    throw InputError("", "--shard", "expected i/n with 0 <= i < n, e.g. 0/4, got '" + text + "'");
+  return s;
+}
+
+std::string shard_fingerprint(const MotionSet& gt, const std::vector<ModelInput>& models, const FeatureExtractor& fx,
+                              const ProtocolSettings& s) {
+  nlohmann::ordered_json j{{"replications", s.replications}, {"seed", s.seed}, {"driver", s.driver},
+                           {"random_crops", s.random_crops}, {"crop_unit", s.crop_unit},
+                           {"max_generated", s.max_generated}, {"features", fx.name()},
+                           {"weights", fx.weights_file()}, {"ground_truth", gt.num_motions}};
+  for (const auto& m : models)
+    j["models"].push_back({m.motions->num_motions, m.mm_motions ? m.mm_motions->num_motions : 0});
+  return j.dump();
+}
+
+NpzArchive embed_shard(const MotionSet& gt, const std::vector<ModelInput>& models, FeatureExtractor& fx,
+                       const ProtocolSettings& s, ShardSpec shard, const ProgressFn& progress) {
+  const std::vector<MotionSet> limited = limited_sets(models, s);
+  std::vector<const MotionSet*> rows{&gt}, mm{nullptr};
+  std::size_t next_limited = 0;
+  for (const auto& m : models) {
+    const bool cut = s.max_generated > 0 && m.motions->num_motions > s.max_generated;
+    rows.push_back(cut ? &limited[next_limited++] : m.motions);
+    mm.push_back(m.mm_motions);
+  }
+  fx.fit(gt);
+  auto draws = make_stream_draws(s.seed);
+  ComputedEmbeddings computed(fx, *draws, s);
+  ShardSlicer slicer(fx, computed, shard);
+  const bool texts = fx.embeds_text();
+  NpzArchive out;
+  for (int rep = 0; rep < s.replications; ++rep) {
+    if (progress) progress(rep, s.replications, fmt::format("replication {}/{}", rep + 1, s.replications));
+    if (s.driver != "paired") out[motion_key(rep, 0)] = as_npy(slicer.motions(gt, rep, 0));
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const std::uint64_t pass = 1 + 2 * k;
+      out[motion_key(rep, pass)] = as_npy(slicer.motions(*rows[k], rep, pass));
+      const bool own_texts = k == 0 || s.driver != "paired";
+      if (texts && own_texts && !rows[k]->texts.empty()) out[text_key(rep, pass)] = as_npy(slicer.texts(*rows[k], rep, pass));
+      if (mm[k]) out[motion_key(rep, pass + 1)] = as_npy(slicer.motions(*mm[k], rep, pass + 1));
+    }
+  }
+  if (progress) progress(s.replications, s.replications, "done");
+  const std::int64_t spec[2] = {shard.index, shard.count};
+  out["shard"] = NpyArray::from_int64({2}, spec);
+  out["fingerprint"] = NpyArray::from_strings({}, {shard_fingerprint(gt, models, fx, s)});
+  fx.clear_cache();
+  return out;
+}
+
+std::unique_ptr<PassEmbeddings> load_shards(const std::vector<std::string>& paths, const std::string& fingerprint) {
+  if (paths.empty()) throw InputError("", "shards", "no shard files given");
+  std::map<int, std::pair<std::string, NpzArchive>> by_index;
+  int count = -1;
+  for (const auto& path : paths) {
+    NpzArchive a = load_npz(path);
+    if (!a.count("shard") || !a.count("fingerprint")) throw InputError(path, "shard", "not a unihm-eval shard file");
+    const auto spec = a.at("shard").to_int64();
+    const auto fp = a.at("fingerprint").to_strings();
+    if (spec.size() != 2 || fp.size() != 1) throw InputError(path, "shard", "malformed shard header");
+    if (fp[0] != fingerprint)
+      throw InputError(path, "fingerprint",
+                       "made with other settings or inputs than this merge (" + fp[0] + " vs " + fingerprint + ")");
+    if (count >= 0 && spec[1] != count) throw InputError(path, "shard", "belongs to a run with another shard count");
+    count = static_cast<int>(spec[1]);
+    if (!by_index.emplace(static_cast<int>(spec[0]), std::make_pair(path, std::move(a))).second)
+      throw InputError(path, "shard", fmt::format("shard {} given twice", spec[0]));
+  }
+  if (static_cast<int>(by_index.size()) != count)
+    throw InputError(paths.front(), "shard", fmt::format("{} of {} shards given", by_index.size(), count));
+  std::vector<std::pair<std::string, NpzArchive>> ordered;
+  for (auto& [i, entry] : by_index) ordered.push_back(std::move(entry));
+  return std::make_unique<ShardedEmbeddings>(std::move(ordered));
+}
+
+}  // namespace unihm

@@ -1,0 +1,32 @@
+#pragma once
+// Scoring past one machine: `score --shard i/n` embeds items [i N / n, (i + 1) N / n) of every set for
+// every replication and pass the protocol uses, and writes them to a shard file; `merge` reads all
+// shards of a run back and scores them. Crops and captions are drawn per item from counter-based
+// streams, and each embedding is computed in a canonical batch, so the merged run is the single run,
+// bit for bit. Shard file (.npz): motion_r{rep}_p{pass}, text_r{rep}_p{pass} float32 (items, D);
+// shard int64 [index, count]; fingerprint unicode (the settings and inputs it was made with).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "evaluator/npz.hpp"
+#include "evaluator/protocol.hpp"
+
+namespace unihm {
+
+struct ShardSpec {
+  int index = 0, count = 1;
+};
+ShardSpec parse_shard(const std::string& text);  // "i/n", 0 <= i < n; InputError otherwise
+
+// What a shard must agree on with the others: settings, extractor, inputs' sizes.
+std::string shard_fingerprint(const MotionSet& gt, const std::vector<ModelInput>& models,
+                              const FeatureExtractor& fx, const ProtocolSettings& settings);
+
+NpzArchive embed_shard(const MotionSet& gt, const std::vector<ModelInput>& models, FeatureExtractor& fx,
+                       const ProtocolSettings& settings, ShardSpec shard, const ProgressFn& progress = {});
+
+// All shards of one run (any order; each index once, fingerprints equal to `fingerprint`).
+std::unique_ptr<PassEmbeddings> load_shards(const std::vector<std::string>& paths, const std::string& fingerprint);
+
+}  // namespace unihm

@@ -1,0 +1,353 @@
+#include "reports/paper_table.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "evaluator/input_error.hpp"
+
+namespace unihm {
+
+namespace {
+using D = MetricDirection;
+
+bool finite(double x) { return std::isfinite(x); }
+
+// The value as printed at `decimals`, read back: marks compare what the reader sees.
+double printed(double x, int decimals) { return std::stod(fmt::format("{:.{}f}", x, decimals)); }
+
+std::string fixed(double x, int decimals) { return fmt::format("{:.{}f}", x, decimals); }
+
+// LaTeX superscript CI in the paper's style: ".003" for values below 1, "1.234" otherwise.
+std::string latex_ci(double ci, int decimals) {
+  std::string s = fixed(ci, decimals);
+  if (s.size() > 1 && s[0] == '0' && s[1] == '.') s.erase(0, 1);
+  return s;
+}
+
+std::string latex_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '\\': out += "\\textbackslash{}"; break;
+      case '&': case '%': case '$': case '#': case '_': case '{': case '}': out += '\\'; out += c; break;
+      case '~': out += "\\textasciitilde{}"; break;
+      case '^': out += "\\textasciicircum{}"; break;
+      case '\n': case '\r': out += ' '; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string markdown_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|' || c == '*' || c == '\\') out += '\\';
+    out += (c == '\n' || c == '\r') ? ' ' : c;
+  }
+  return out;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
+std::string latex_arrow(D d) {
+  switch (d) {
+    case D::lower: return "$\\downarrow$";
+    case D::higher: return "$\\uparrow$";
+    case D::closer_to_ground_truth: return "$\\rightarrow$";
+  }
+  return "";
+}
+
+const TableColumn* known_column(const std::string& name) {
+  for (const auto& c : table_column_catalog())
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+// The file's direction for `name` (first row that has it), if any.
+const ResultMetric* first_metric(const std::vector<ResultsFile>& files, const std::string& name) {
+  for (const auto& f : files)
+    for (const auto& r : f.rows)
+      if (const ResultMetric* m = r.find(name)) return m;
+  return nullptr;
+}
+
+TableColumn resolve_column(const std::vector<ResultsFile>& files, const std::string& name, bool user_given) {
+  TableColumn col;
+  if (const TableColumn* k = known_column(name)) {
+    col = *k;
+  } else {
+    const MetricInfo* info = nullptr;
+    for (const auto& m : metric_catalog())
+      if (m.name == name) info = &m;
+    const ResultMetric* seen = first_metric(files, name);
+    if (!info && !seen) {
+      std::string known;
+      for (const auto& c : table_column_catalog()) known += (known.empty() ? "" : ", ") + c.name;
+      throw InputError("", user_given ? "--columns" : "columns",
+                       fmt::format("unknown metric '{}': not a table column ({}) and in no results file", name, known));
+    }
+    col.name = name;
+    col.label = info ? info->label : name;
+    col.latex_label = latex_escape(col.label);
+    col.direction = info ? info->direction : seen->direction;
+  }
+  // The results file is the contract: its direction wins over the built-in one.
+  if (const ResultMetric* seen = first_metric(files, name)) col.direction = seen->direction;
+  return col;
+}
+
+std::string header_label(const TableColumn& c) {
+  return (c.group.empty() ? c.label : c.group + " " + c.label) + " " + direction_arrow(c.direction);
+}
+}  // namespace
+
+const std::vector<TableColumn>& table_column_catalog() {
+  static const std::vector<TableColumn> columns = {
+      {"r_precision_top1", "Top-1", "Top-1", "R-Precision", D::higher},
+      {"r_precision_top2", "Top-2", "Top-2", "R-Precision", D::higher},
+      {"r_precision_top3", "Top-3", "Top-3", "R-Precision", D::higher},
+      {"fid", "FID", "FID", "", D::lower},
+      {"matching_score", "MMD", "MMD", "", D::lower},
+      {"diversity", "Diversity", "Diversity", "", D::closer_to_ground_truth},
+      {"multimodality", "MModality", "MModality", "", D::higher},
+      {"collision_object", "Collision", "Collision", "", D::lower},
+      {"contact_ratio", "Contact", "Contact", "", D::higher},
+      {"collision_scene", "Collision_s", "Collision$_s$", "", D::lower},
+  };
+  return columns;
+}
+
+std::vector<std::string> layout_columns(TableLayout layout) {
+  std::vector<std::string> cols = {"r_precision_top1", "r_precision_top2", "r_precision_top3", "fid",
+                                   "matching_score",   "diversity",        "multimodality"};
+  if (layout == TableLayout::hoi || layout == TableLayout::scene) {
+    cols.push_back("collision_object");
+    cols.push_back("contact_ratio");
+  }
+  if (layout == TableLayout::scene) cols.push_back("collision_scene");
+  return cols;
+}
+
+TableFormat parse_table_format(const std::string& text, const std::string& key) {
+  if (text == "markdown" || text == "md") return TableFormat::markdown;
+  if (text == "latex" || text == "tex") return TableFormat::latex;
+  if (text == "csv") return TableFormat::csv;
+  throw InputError("", key, fmt::format("'{}' is not a table format (markdown, latex or csv)", text));
+}
+
+TableLayout parse_table_layout(const std::string& text, const std::string& key) {
+  if (text == "t2m") return TableLayout::t2m;
+  if (text == "hoi") return TableLayout::hoi;
+  if (text == "scene") return TableLayout::scene;
+  throw InputError("", key, fmt::format("'{}' is not a table layout (t2m, hoi or scene)", text));
+}
+
+std::string layout_name(TableLayout layout) {
+  switch (layout) {
+    case TableLayout::t2m: return "t2m";
+    case TableLayout::hoi: return "hoi";
+    case TableLayout::scene: return "scene";
+  }
+  return "";
+}
+
+std::string direction_arrow(MetricDirection d) {
+  switch (d) {
+    case D::lower: return "↓";
+    case D::higher: return "↑";
+    case D::closer_to_ground_truth: return "→";
+  }
+  return "";
+}
+
+std::vector<std::string> split_columns(const std::string& text) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    std::string name = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    name.erase(0, name.find_first_not_of(" \t"));
+    name.erase(name.find_last_not_of(" \t") + 1);
+    if (name.empty()) throw InputError("", "--columns", fmt::format("empty column name in '{}'", text));
+    out.push_back(name);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+PaperTable build_paper_table(const std::vector<ResultsFile>& files, TableLayout layout,
+                             const std::vector<std::string>& columns, int decimals) {
+  if (decimals < 0 || decimals > 9)
+    throw InputError("", "--decimals", fmt::format("{} is outside 0..9", decimals));
+  if (files.empty()) throw InputError("", "results", "no results files given");
+  PaperTable table;
+  const bool user_given = !columns.empty();
+  std::set<std::string> seen;
+  for (const auto& name : user_given ? columns : layout_columns(layout)) {
+    if (name.empty()) throw InputError("", "--columns", "empty column name");
+    if (!seen.insert(name).second) throw InputError("", "--columns", fmt::format("'{}' is listed twice", name));
+    table.columns.push_back(resolve_column(files, name, user_given));
+  }
+
+  auto make_row = [&](const ResultRow& r, const std::string& source) {
+    TableRow row{r.model, source, r.ground_truth, {}};
+    for (const auto& c : table.columns) {
+      TableCell cell;
+      if (const ResultMetric* m = r.find(c.name); m && finite(m->mean)) {
+        cell.present = true;
+        cell.mean = m->mean;
+        cell.ci95 = finite(m->ci95) ? m->ci95 : 0.0;
+      }
+      row.cells.push_back(cell);
+    }
+    return row;
+  };
+  bool have_gt = false;
+  for (const auto& f : files)
+    for (const auto& r : f.rows)
+      if (r.ground_truth && !have_gt) {
+        table.rows.push_back(make_row(r, f.source));
+        have_gt = true;
+      }
+  for (const auto& f : files)
+    for (const auto& r : f.rows)
+      if (!r.ground_truth) table.rows.push_back(make_row(r, f.source));
+
+  // Marks: compare printed values; a quarter of the last printed digit separates ties from others.
+  const double tol = 0.25 * std::pow(10.0, -decimals);
+  const TableRow* gt = !table.rows.empty() && table.rows[0].ground_truth ? &table.rows[0] : nullptr;
+  for (std::size_t j = 0; j < table.columns.size(); ++j) {
+    const D dir = table.columns[j].direction;
+    if (dir == D::closer_to_ground_truth && !(gt && gt->cells[j].present)) continue;
+    const double target = dir == D::closer_to_ground_truth ? printed(gt->cells[j].mean, decimals) : 0.0;
+    auto score = [&](const TableCell& c) {  // lower is better
+      const double v = printed(c.mean, decimals);
+      return dir == D::lower ? v : dir == D::higher ? -v : std::fabs(v - target);
+    };
+    bool any = false;
+    double best = 0;
+    for (const auto& row : table.rows)
+      if (!row.ground_truth && row.cells[j].present) {
+        const double s = score(row.cells[j]);
+        if (!any || s < best) best = s;
+        any = true;
+      }
+    if (!any) continue;
+    for (auto& row : table.rows)
+      if (!row.ground_truth && row.cells[j].present && score(row.cells[j]) <= best + tol) row.cells[j].best = true;
+  }
+  return table;
+}
+
+std::string plain_cell(const TableCell& cell, int decimals) {
+  if (!cell.present) return "-";
+  return fixed(cell.mean, decimals) + "±" + fixed(cell.ci95, decimals);
+}
+
+std::string render_markdown(const PaperTable& t, int decimals) {
+  std::string out = "| Model |";
+  for (const auto& c : t.columns) out += " " + markdown_escape(header_label(c)) + " |";
+  out += "\n| :--- |";
+  for (std::size_t j = 0; j < t.columns.size(); ++j) out += " ---: |";
+  out += '\n';
+  for (const auto& r : t.rows) {
+    out += "| " + markdown_escape(r.model) + " |";
+    for (const auto& cell : r.cells) {
+      const std::string text = plain_cell(cell, decimals);
+      out += " " + (cell.best ? "**" + text + "**" : text) + " |";
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+std::string render_latex(const PaperTable& t, int decimals) {
+  std::string out = "% unihm-eval table; needs \\usepackage{booktabs}\n";
+  out += "\\begin{tabular}{l" + std::string(t.columns.size(), 'c') + "}\n\\toprule\n";
+  // Group header row (R-Precision over Top-1..3) when adjacent columns share a group.
+  bool grouped = false;
+  for (std::size_t j = 0; j + 1 < t.columns.size(); ++j)
+    if (!t.columns[j].group.empty() && t.columns[j].group == t.columns[j + 1].group) grouped = true;
+  std::vector<bool> in_group(t.columns.size(), false);
+  if (grouped) {
+    std::string line, rules;
+    for (std::size_t j = 0; j < t.columns.size();) {
+      std::size_t k = j + 1;
+      while (k < t.columns.size() && !t.columns[j].group.empty() && t.columns[k].group == t.columns[j].group &&
+             t.columns[k].direction == t.columns[j].direction)
+        ++k;
+      if (k - j > 1) {
+        line += fmt::format(" & \\multicolumn{{{}}}{{c}}{{{} {}}}", k - j, latex_escape(t.columns[j].group),
+                            latex_arrow(t.columns[j].direction));
+        rules += fmt::format("\\cmidrule(lr){{{}-{}}}", j + 2, k + 1);
+        for (std::size_t i = j; i < k; ++i) in_group[i] = true;
+      } else {
+        line += " &";
+      }
+      j = k;
+    }
+    out += line.substr(1) + " \\\\\n" + rules + "\n";
+  }
+  out += "Model";
+  for (std::size_t j = 0; j < t.columns.size(); ++j) {
+    const auto& c = t.columns[j];
+    if (in_group[j]) {
+      out += " & " + c.latex_label;
+    } else {
+      const std::string label = c.group.empty() ? c.latex_label : latex_escape(c.group) + " " + c.latex_label;
+      out += " & " + label + " " + latex_arrow(c.direction);
+    }
+  }
+  out += " \\\\\n\\midrule\n";
+  for (const auto& r : t.rows) {
+    out += latex_escape(r.model);
+    for (const auto& cell : r.cells) {
+      if (!cell.present) {
+        out += " & -";
+        continue;
+      }
+      const std::string mean = fixed(cell.mean, decimals);
+      out += " & " + (cell.best ? "\\textbf{" + mean + "}" : mean) + "$^{\\pm" + latex_ci(cell.ci95, decimals) + "}$";
+    }
+    out += " \\\\\n";
+    if (r.ground_truth && &r != &t.rows.back()) out += "\\midrule\n";
+  }
+  out += "\\bottomrule\n\\end{tabular}\n";
+  return out;
+}
+
+std::string render_csv(const PaperTable& t) {
+  std::string out = "model,ground_truth";
+  for (const auto& c : t.columns) out += "," + csv_field(c.name + "_mean") + "," + csv_field(c.name + "_ci95");
+  out += '\n';
+  for (const auto& r : t.rows) {
+    out += csv_field(r.model) + (r.ground_truth ? ",true" : ",false");
+    for (const auto& cell : r.cells)
+      out += cell.present ? fmt::format(",{},{}", cell.mean, cell.ci95) : std::string(",,");
+    out += '\n';
+  }
+  return out;
+}
+
+std::string render_paper_table(const std::vector<ResultsFile>& files, const TableOptions& o) {
+  const PaperTable t = build_paper_table(files, o.layout, o.columns, o.decimals);
+  switch (o.format) {
+    case TableFormat::markdown: return render_markdown(t, o.decimals);
+    case TableFormat::latex: return render_latex(t, o.decimals);
+    case TableFormat::csv: return render_csv(t);
+  }
+  return "";
+}
+
+}  // namespace unihm
