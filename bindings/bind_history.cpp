@@ -11,6 +11,7 @@
 #include "bindings/bindings.hpp"
 #include "evaluator/input_error.hpp"
 #include "reports/history.hpp"
+#include "evaluator/text_file.hpp"
 
 namespace py = pybind11;
 

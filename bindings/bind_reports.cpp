@@ -6,6 +6,7 @@
 #include "bindings/bindings.hpp"
 #include "evaluator/input_error.hpp"
 #include "reports/html_report.hpp"
+#include "evaluator/text_file.hpp"
 #include "reports/paper_table.hpp"
 #include "reports/results_reader.hpp"
 
@@ -84,7 +85,7 @@ void bind_reports(py::module_& m) {
         o.decimals = decimals;
         const auto files = results_list(results);
         const std::string html = render_html_report(files, o);
-        if (!out.is_none()) write_text_file(py::module_::import("os").attr("fspath")(out).cast<std::string>(), html);
+        if (!out.is_none()) write_text_atomically(py::module_::import("os").attr("fspath")(out).cast<std::string>(), html);
         return html;
       },
       py::arg("results"), py::arg("out") = py::none(), py::arg("title") = "unihm-eval report", py::arg("decimals") = 3,

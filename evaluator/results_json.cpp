@@ -7,6 +7,7 @@
 
 #include "evaluator/input_error.hpp"
 #include "evaluator/metric_catalog.hpp"
+#include "evaluator/text_file.hpp"
 
 namespace unihm {
 
@@ -72,25 +73,7 @@ nlohmann::ordered_json results_to_json(const ScoreReport& report, const RunLabel
 }
 
 void write_results_json(const std::string& path, const nlohmann::ordered_json& results) {
-  namespace fs = std::filesystem;
-  const fs::path target(path);
-  const fs::path tmp = target.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError(path, "", "cannot open for writing");
-    out << results.dump(2) << '\n';
-    if (!out.flush()) {
-      out.close();
-      fs::remove(tmp);
-      throw InputError(path, "", "write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw InputError(path, "", "cannot move the finished file into place: " + ec.message());
-  }
+  write_text_atomically(path, results.dump(2) + "\n");
 }
 
 }  // namespace unihm

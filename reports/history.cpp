@@ -300,27 +300,6 @@ std::optional<std::string> git_resolve_commit(const std::string& rev, const std:
   return out;
 }
 
-void write_text_atomically(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path tmp = path + fmt::format(".tmp{}", static_cast<long>(getpid()));
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path, "", "cannot open for writing");
-    out << text;
-    if (!out.flush()) {
-      out.close();
-      fs::remove(tmp);
-      throw InputError(path, "", "write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw InputError(path, "", "cannot move the finished file into place: " + ec.message());
-  }
-}
-
 // ---------------------------------------------------------------- open
 History::History(std::string path, sqlite3* db) : path_(std::move(path)), db_(db) {}
 History::History(History&& o) noexcept : path_(std::move(o.path_)), db_(o.db_) { o.db_ = nullptr; }

@@ -118,8 +118,6 @@ std::string sha256_hex(const std::string& bytes);
 // the full sha, or nothing when git fails or does not know the revision.
 std::optional<std::string> git_resolve_commit(const std::string& rev, const std::string& cwd = "");
 
-// Writes `text` to a temporary file beside `path` and renames it into place.
-void write_text_atomically(const std::string& path, const std::string& text);
 
 std::string format_check_decision(const CheckDecision& d);  // the lines `track check` prints
 

@@ -238,25 +238,4 @@ std::string render_html_report(const std::vector<ResultsFile>& files, const Repo
   return html;
 }
 
-void write_text_file(const std::string& path, const std::string& text) {
-  namespace fs = std::filesystem;
-  const fs::path tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw InputError(path, "", "cannot open for writing");
-    out << text;
-    if (!out.flush()) {
-      out.close();
-      fs::remove(tmp);
-      throw InputError(path, "", "write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    throw InputError(path, "", "cannot move the finished file into place: " + ec.message());
-  }
-}
-
 }  // namespace unihm

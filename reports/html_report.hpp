@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "reports/paper_table.hpp"
+#include "evaluator/text_file.hpp"
 #include "reports/results_reader.hpp"
 
 namespace unihm {
@@ -30,8 +31,6 @@ std::vector<std::string> report_columns(const std::vector<ResultsFile>& files);
 std::string bar_chart_svg(const PaperTable& table, std::size_t column, int decimals);
 
 std::string render_html_report(const std::vector<ResultsFile>& files, const ReportOptions& options = {});
-// Written to a temporary file beside `path` and renamed (InputError when it cannot be written).
-void write_text_file(const std::string& path, const std::string& text);
 
 std::string html_escape(const std::string& s);
 

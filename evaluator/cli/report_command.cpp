@@ -5,6 +5,7 @@
 #include "reports/history.hpp"
 #include "evaluator/input_error.hpp"
 #include "reports/html_report.hpp"
+#include "evaluator/text_file.hpp"
 #include "reports/results_reader.hpp"
 
 namespace unihm::cli {
@@ -30,7 +31,7 @@ int run_report(const ReportCommandOptions& o) {
   attach_history(o, r);
   const auto files = load_results_files(o.results);
   const std::string html = render_html_report(files, r);  // every check happens before anything is written
-  write_text_file(o.out, html);
+  write_text_atomically(o.out, html);
   return 0;
 }
 }  // namespace

@@ -6,6 +6,7 @@
 #include "evaluator/cli/commands.hpp"
 #include "evaluator/input_error.hpp"
 #include "reports/html_report.hpp"
+#include "evaluator/text_file.hpp"
 #include "reports/paper_table.hpp"
 #include "reports/results_reader.hpp"
 
@@ -30,7 +31,7 @@ int run_table(const TableCommandOptions& o) {
   if (o.out.empty()) {
     fmt::print("{}", text);
   } else {
-    write_text_file(o.out, text);
+    write_text_atomically(o.out, text);
   }
   return 0;
 }

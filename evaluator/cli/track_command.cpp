@@ -9,6 +9,7 @@
 #include "evaluator/cli/commands.hpp"
 #include "evaluator/input_error.hpp"
 #include "reports/history.hpp"
+#include "evaluator/text_file.hpp"
 
 namespace unihm::cli {
 
