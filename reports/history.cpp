@@ -1,4 +1,5 @@
 #include "reports/history.hpp"
+#include "reports/html_report.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -175,22 +176,6 @@ std::string utc_now() {
 }
 
 std::string short_sha(const std::string& commit) { return commit.substr(0, 7); }
-
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 std::string direction_words(const std::string& d) {
   if (d == "lower") return "lower is better";
@@ -825,9 +810,9 @@ std::string svg_for(const HistorySeries& s) {
       "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{0}\" height=\"{1}\" viewBox=\"0 0 {0} {1}\" "
       "font-family=\"sans-serif\" font-size=\"12\" role=\"img\" class=\"unihm-history-plot\">\n",
       W, H);
-  o += "<title>" + xml_escape(title) + "</title>\n";
+  o += "<title>" + html_escape(title) + "</title>\n";
   o += fmt::format("<rect x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>\n", W, H);
-  o += fmt::format("<text x=\"{}\" y=\"24\" font-size=\"15\" font-weight=\"bold\">{}</text>\n", L, xml_escape(title));
+  o += fmt::format("<text x=\"{}\" y=\"24\" font-size=\"15\" font-weight=\"bold\">{}</text>\n", L, html_escape(title));
   // y grid and ticks
   for (double v = lo; v <= hi + step * 1e-6; v += step) {
     const double y = Y(v);
@@ -838,7 +823,7 @@ std::string svg_for(const HistorySeries& s) {
   o += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888888\"/>\n", L, T, pw, ph);
   const std::string ylabel = s.unit.empty() ? s.metric : s.metric + " (" + s.unit + ")";
   o += fmt::format("<text transform=\"translate(18 {:.2f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n", T + ph / 2,
-                   xml_escape(ylabel));
+                   html_escape(ylabel));
   o += fmt::format("<text x=\"{:.2f}\" y=\"{:.2f}\" text-anchor=\"middle\">commit (in the order added)</text>\n",
                    L + pw / 2, H - 8);
   // CI band over consecutive finite points
@@ -877,7 +862,7 @@ std::string svg_for(const HistorySeries& s) {
   for (std::size_t i : ok)
     o += fmt::format("<circle cx=\"{:.2f}\" cy=\"{:.2f}\" r=\"3.5\" fill=\"#1f4e79\"><title>{}</title></circle>\n", X(i),
                      Y(s.points[i].mean),
-                     xml_escape(fmt::format("run {} commit {}: {} = {} +- {} ({} replications)", s.points[i].run,
+                     html_escape(fmt::format("run {} commit {}: {} = {} +- {} ({} replications)", s.points[i].run,
                                             short_sha(s.points[i].commit), s.metric, fmt_num(s.points[i].mean),
                                             fmt_num(s.points[i].ci95), s.points[i].values.size())));
   // commit labels (short sha), thinned so at most ~40 show
@@ -887,7 +872,7 @@ std::string svg_for(const HistorySeries& s) {
     o += fmt::format(
         "<text class=\"commit\" x=\"{0:.2f}\" y=\"{1:.2f}\" text-anchor=\"end\" font-family=\"monospace\" "
         "transform=\"rotate(-40 {0:.2f} {1:.2f})\">{2}</text>\n",
-        X(i), T + ph + 14, xml_escape(short_sha(s.points[i].commit)));
+        X(i), T + ph + 14, html_escape(short_sha(s.points[i].commit)));
   }
   // legend
   const double lx = L + pw - 230, ly = T + 10;
@@ -917,16 +902,16 @@ std::string History::plot_html(const std::string& metric, const std::string& mod
   const HistorySeries s = series(metric, model);
   const std::string title = fmt::format("{} of {} over commits", s.metric, s.model);
   std::string o =
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" + xml_escape(title) +
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" + html_escape(title) +
       "</title>\n<style>body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse}"
       "td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#f3f3f3}"
       "td.c{font-family:monospace;text-align:left}</style>\n</head>\n<body>\n<h1>" +
-      xml_escape(title) + "</h1>\n<p>" + xml_escape(direction_words(s.direction)) + "; history " +
-      xml_escape(path_) + "; the band is mean &#177; ci95 over each run's replications.</p>\n" + svg_for(s) +
+      html_escape(title) + "</h1>\n<p>" + html_escape(direction_words(s.direction)) + "; history " +
+      html_escape(path_) + "; the band is mean &#177; ci95 over each run's replications.</p>\n" + svg_for(s) +
       "<table>\n<tr><th>run</th><th>commit</th><th>added (UTC)</th><th>mean</th><th>ci95</th><th>replications</th></tr>\n";
   for (const auto& p : s.points)
     o += fmt::format("<tr><td>{}</td><td class=\"c\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", p.run,
-                     xml_escape(p.commit), xml_escape(p.added_utc), fmt_num(p.mean), fmt_num(p.ci95), p.values.size());
+                     html_escape(p.commit), html_escape(p.added_utc), fmt_num(p.mean), fmt_num(p.ci95), p.values.size());
   o += "</table>\n</body>\n</html>\n";
   return o;
 }

@@ -1,9 +1,29 @@
 """unihm_eval.score against tests/reference/protocol.py: the whole replication protocol, end to end."""
+import json
+
 import numpy as np
 import pytest
 
 import unihm_eval
 from reference import protocol
+
+
+def small_random_evaluator(texts, rng, net_seed, path):
+    """A small Guo et al. evaluator with random weights, normalisation and word vectors, saved where
+    unihm_eval loads it; returns what the PyTorch-side reference needs."""
+    from reference import safetensors_io
+    from reference import t2m_evaluator_torch as twin
+
+    words = unihm_eval.synthetic_vocabulary([list(t) for t in texts])
+    vectors = rng.normal(0, 1, (len(words), 16)).astype(np.float32)
+    movement, motion, text = twin.make_networks(movement_hidden=32, movement_latent=32, motion_hidden=32,
+                                                word_dim=16, text_hidden=32, embedding_dim=32, seed=net_seed)
+    mean = rng.normal(0, 0.1, 263).astype(np.float32)
+    std = rng.uniform(0.5, 2.0, 263).astype(np.float32)
+    tensors = twin.state_tensors(movement, motion, text)
+    tensors.update({"meta.mean": mean, "meta.std": std, "text_vocab.vectors": vectors})
+    safetensors_io.save_file(tensors, str(path), {"text_vocab.words": json.dumps(words)})
+    return protocol.LearnedTwin(movement, motion, text, mean, std, vectors, words, unihm_eval.tag_synthetic_caption)
 
 
 @pytest.fixture(scope="module")
@@ -50,28 +70,16 @@ def test_score_with_learned_evaluator_matches_torch_protocol(sets, tmp_path, dri
     """The whole protocol with a (small, random) Guo et al. evaluator: unihm_eval.score against
     reference/protocol.py driving the PyTorch twin, HumanML3D features from the numpy reference,
     the caption stream and the numpy metrics."""
-    torch = pytest.importorskip("torch", reason="PyTorch (python3-torch) is the evaluator's reference")
-    from reference import safetensors_io
-    from reference import t2m_evaluator_torch as twin
+    pytest.importorskip("torch", reason="PyTorch (python3-torch) is the evaluator's reference")
 
     test, noisy, _ = sets
     test = {k: (v[:160] if hasattr(v, "shape") and v.shape and k != "fps" else v) for k, v in test.items()}
     noisy = {k: (v[:160] if hasattr(v, "shape") and v.shape and k != "fps" else v) for k, v in noisy.items()}
-    words = unihm_eval.synthetic_vocabulary([list(t) for t in test["texts"]])
-    rng = np.random.default_rng(3)
-    vectors = rng.normal(0, 1, (len(words), 16)).astype(np.float32)
-    movement, motion, text = twin.make_networks(movement_hidden=32, movement_latent=32, motion_hidden=32,
-                                                word_dim=16, text_hidden=32, embedding_dim=32, seed=5)
-    mean = rng.normal(0, 0.1, 263).astype(np.float32)
-    std = rng.uniform(0.5, 2.0, 263).astype(np.float32)
-    tensors = twin.state_tensors(movement, motion, text)
-    tensors.update({"meta.mean": mean, "meta.std": std, "text_vocab.vectors": vectors})
     path = tmp_path / "ev.safetensors"
-    safetensors_io.save_file(tensors, str(path), {"text_vocab.words": __import__("json").dumps(words)})
+    fx = small_random_evaluator(test["texts"], np.random.default_rng(3), 5, path)
 
     ours = unihm_eval.score(test, [noisy], labels=["noisy"], features=str(path), replications=2, seed=4,
                             driver=driver)
-    fx = protocol.LearnedTwin(movement, motion, text, mean, std, vectors, words, unihm_eval.tag_synthetic_caption)
     ref = protocol.score(test, [("noisy", noisy, None)], replications=2, seed=4, extractor=fx, driver=driver)
     rows = {row["model"]: row["metrics"] for row in ours["rows"]}
     for label, metrics in ref.items():
@@ -116,28 +124,17 @@ def test_replay_reproduces_reference_draws(sets, tmp_path):
     """--replay: choices made elsewhere (here: by a numpy Generator, as an instrumented reference script
     would dump them) reproduce the reference protocol's metrics through the learned evaluator."""
     pytest.importorskip("torch", reason="PyTorch (python3-torch) is the evaluator's reference")
-    from reference import safetensors_io
-    from reference import t2m_evaluator_torch as twin
 
     test, noisy, mm = sets
     mm = dict(mm, texts=np.array([["a person walks"]] * len(mm["lengths"])))
-    words = unihm_eval.synthetic_vocabulary([list(t) for t in test["texts"]])
     rng = np.random.default_rng(8)
-    vectors = rng.normal(0, 1, (len(words), 16)).astype(np.float32)
-    movement, motion, text = twin.make_networks(movement_hidden=32, movement_latent=32, motion_hidden=32,
-                                                word_dim=16, text_hidden=32, embedding_dim=32, seed=9)
-    mean = rng.normal(0, 0.1, 263).astype(np.float32)
-    std = rng.uniform(0.5, 2.0, 263).astype(np.float32)
-    tensors = twin.state_tensors(movement, motion, text)
-    tensors.update({"meta.mean": mean, "meta.std": std, "text_vocab.vectors": vectors})
     weights = tmp_path / "ev.safetensors"
-    safetensors_io.save_file(tensors, str(weights), {"text_vocab.words": __import__("json").dumps(words)})
+    fx = small_random_evaluator(test["texts"], rng, 9, weights)
 
     draws = reference_style_draws(test, noisy, mm, 2, rng, test["texts"].shape[1])
     np.savez(tmp_path / "draws.npz", **draws)
     ours = unihm_eval.score(test, [noisy], labels=["noisy"], multimodality=[mm], features=str(weights),
                             replications=2, seed=123, replay=str(tmp_path / "draws.npz"))
-    fx = protocol.LearnedTwin(movement, motion, text, mean, std, vectors, words, unihm_eval.tag_synthetic_caption)
     ref = protocol.score(test, [("noisy", noisy, mm)], replications=2, extractor=fx, draws=draws)
     rows = {row["model"]: row["metrics"] for row in ours["rows"]}
     for label, metrics in ref.items():
