@@ -29,12 +29,20 @@ find_package(libzip REQUIRED)
 # change the last bits of results. Our own OpenMP loops split work in thread-independent pieces.
 set(UNIHM_EIGEN_DEFS EIGEN_DONT_PARALLELIZE)
 
-# Floor 1: pure metric math.
-file(GLOB UNIHM_METRICS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/metrics/*.cpp ${PROJECT_SOURCE_DIR}/model/*.cpp)
+# Floor 1: pure metric math (Embree for signed distance) and the UniHM sampler (model/).
+find_package(embree 3 REQUIRED)
+file(GLOB UNIHM_METRICS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/metrics/*.cpp)
 add_library(unihm_metrics STATIC ${UNIHM_METRICS_SRC})
 target_include_directories(unihm_metrics PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(unihm_metrics PUBLIC ${UNIHM_EIGEN_DEFS})
-target_link_libraries(unihm_metrics PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json)
+target_link_libraries(unihm_metrics PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX embree)
+
+file(GLOB UNIHM_MODEL_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/model/*.cpp)
+add_library(unihm_model STATIC ${UNIHM_MODEL_SRC})
+target_include_directories(unihm_model PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(unihm_model PUBLIC ${UNIHM_EIGEN_DEFS})
+find_package(ZLIB REQUIRED)  # gzip'd BPE merges files (CLIP)
+target_link_libraries(unihm_model PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 # Floor 2: the evaluator core (data model, files, features, protocol) and reports.
 file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS
@@ -43,7 +51,8 @@ file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS
 add_library(unihm_evaluator STATIC ${UNIHM_EVALUATOR_SRC})
 target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSION}"
   PRIVATE UNIHM_EMBEDDED_EVALUATOR="${PROJECT_SOURCE_DIR}/evaluator/weights/synthetic_t2m_evaluator.safetensors")
-target_link_libraries(unihm_evaluator PUBLIC unihm_metrics fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
+find_package(tinyobjloader REQUIRED)
+target_link_libraries(unihm_evaluator PUBLIC unihm_metrics unihm_model tinyobjloader::tinyobjloader fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
 
 find_package(SQLite3 REQUIRED)
 target_link_libraries(unihm_evaluator PUBLIC SQLite::SQLite3)
@@ -61,6 +70,8 @@ target_link_libraries(unihm-eval PRIVATE unihm_baselines CLI11::CLI11)
 if(UNIHM_BUILD_PYTHON)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's python, the one that sees numpy")
   find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+  # The module links our static libraries (compiled without LTO): LTO on the glue only costs build time.
+  set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
   find_package(pybind11 REQUIRED CONFIG)
   file(GLOB UNIHM_BINDINGS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/*.cpp)
   pybind11_add_module(unihm_eval ${UNIHM_BINDINGS_SRC})

@@ -14,5 +14,12 @@ void bind_protocol(pybind11::module_& m);  // bind_protocol.cpp
 void bind_reports(pybind11::module_& m);   // bind_reports.cpp
 void bind_history(pybind11::module_& m);   // bind_history.cpp
 void bind_baselines(pybind11::module_& m); // bind_baselines.cpp
+void bind_geometry(pybind11::module_& m);  // bind_geometry.cpp: meshes, signed distance, grids
+void bind_physical(pybind11::module_& m);  // bind_physical.cpp: contact, penetration, collision, sliding
+void bind_sampler(pybind11::module_& m);   // bind_sampler.cpp: the UniHM sampler
+void bind_synthetic_training(pybind11::module_& m);  // bind_synthetic_training.cpp: sampler training data
+void bind_lfq_vae(pybind11::module_& m);   // bind_lfq_vae.cpp: motion tokens
+void bind_text_encoders(pybind11::module_& m);  // bind_text_encoders.cpp: CLIP, BPE, built-in text
+void bind_scene_object_encoders(pybind11::module_& m);  // bind_scene_object_encoders.cpp
 
 }  // namespace unihm::bindings

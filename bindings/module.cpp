@@ -14,4 +14,11 @@ PYBIND11_MODULE(unihm_eval, m) {
   unihm::bindings::bind_reports(m);
   unihm::bindings::bind_history(m);
   unihm::bindings::bind_baselines(m);
+  unihm::bindings::bind_geometry(m);
+  unihm::bindings::bind_physical(m);
+  unihm::bindings::bind_lfq_vae(m);
+  unihm::bindings::bind_text_encoders(m);
+  unihm::bindings::bind_scene_object_encoders(m);
+  unihm::bindings::bind_sampler(m);
+  unihm::bindings::bind_synthetic_training(m);
 }

@@ -33,6 +33,7 @@ const std::vector<ExtraSpec>& extra_specs() {
       {"object_name", Kind::unicode, {kN}},
       {"object_trans", Kind::floating, {kN, kT, 3}},
       {"object_rot", Kind::floating, {kN, kT, 3, 3}},
+      {"object_scale", Kind::floating, {kN}},  // world = s R v + t (OMOMO); 1 when absent
       {"scene_name", Kind::unicode, {kN}},
   };
   return specs;
@@ -93,6 +94,13 @@ void check_extra(const std::string& key, const NpyArray& a, std::int64_t n, std:
   else
     check_dtype(a.is_floating(), a, "float32 or float64", label, key);
   check_shape(a, spec->dims, n, t, label, key);
+  if (key == "object_scale") {
+    const std::vector<double> s = a.to_float64();
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (!std::isfinite(s[i]) || !(s[i] > 0))
+        throw InputError(label, key, fmt::format("must be positive and finite, got {}", s[i]),
+                         static_cast<std::int64_t>(i));
+  }
 }
 
 void check_keys(const NpzArchive& arrays, const std::string& label) {

@@ -12,7 +12,7 @@
 
 namespace unihm {
 
-enum class StreamConsumer : std::uint64_t { crops = 1, captions = 2 };
+enum class StreamConsumer : std::uint64_t { crops = 1, captions = 2, physical_bootstrap = 3 };
 
 // 64 uniform bits for one item of one consumer.
 std::uint64_t stream_bits(std::uint64_t seed, StreamConsumer consumer, std::uint64_t replication,

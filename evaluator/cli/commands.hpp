@@ -15,5 +15,6 @@ void add_table_command(CLI::App& app, Action& action);    // table_command.cpp
 void add_track_command(CLI::App& app, Action& action);    // track_command.cpp
 void add_report_command(CLI::App& app, Action& action);   // report_command.cpp
 void add_merge_command(CLI::App& app, Action& action);    // merge_command.cpp
+void add_sample_command(CLI::App& app, Action& action);   // sample_command.cpp
 
 }  // namespace unihm::cli

@@ -4,8 +4,10 @@
 #include <filesystem>
 
 #include "evaluator/cli/commands.hpp"
+#include "evaluator/cli/demo_physical.hpp"
 #include "evaluator/cli/progress.hpp"
 #include "evaluator/cli/report_output.hpp"
+#include "evaluator/input_error.hpp"
 #include "evaluator/synthetic/benchmark.hpp"
 
 namespace unihm::cli {
@@ -17,7 +19,8 @@ struct DemoOptions {
   ProtocolSettings protocol;
   std::vector<float> noise_cm{0.1f, 0.2f, 0.5f, 1.0f};
   int mm_prompts = 32, mm_repeats = 30, decimals = 3;  // T2M uses 100 prompts; 32 keeps the demo quick
-  bool quiet = false;
+  bool quiet = false, export_only = false;
+  DemoPhysicalOptions physical;  // Tables II and III
 };
 
 // A baseline: one generation per test item, and repeated generations for multimodality.
@@ -70,7 +73,18 @@ void export_sets(const std::string& dir, const SyntheticBenchmark& b, const std:
   fmt::print(stderr, "unihm-eval: benchmark sets written to {}\n", dir);
 }
 
-int run_demo(const DemoOptions& o) {
+int run_demo(const DemoOptions& options) {
+  DemoOptions o = options;
+  o.physical.hoi_bench.seed = o.physical.scene_bench.seed = o.synthetic.seed;
+  o.physical.decimals = o.decimals;
+  o.physical.quiet = o.quiet;
+  if (o.export_only) {
+    if (o.export_dir.empty()) throw InputError("", "--export-only", "needs --export DIR");
+    const SyntheticBenchmark bench = make_synthetic_benchmark(o.synthetic);
+    export_sets(o.export_dir, bench, make_baselines(bench, o));
+    export_physical_sets(o.export_dir, o.physical, o.synthetic.seed);
+    return 0;
+  }
   auto extractor = make_feature_extractor(o.features);
   const SyntheticBenchmark bench = make_synthetic_benchmark(o.synthetic);
   const std::vector<Baseline> baselines = make_baselines(bench, o);
@@ -90,6 +104,7 @@ int run_demo(const DemoOptions& o) {
   fmt::print("Embedded synthetic benchmark: {} train / {} test motions, {} action families\n",
              bench.train.num_motions, bench.test.num_motions, synthetic_action_families().size());
   emit_report(report, labels, o.out, o.decimals);
+  run_physical_tables(o.physical, o.protocol, o.synthetic.seed, o.out, o.export_dir);
   return 0;
 }
 }  // namespace
@@ -100,8 +115,13 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->footer(
       "Generates text-annotated motions, scores ground truth, ground truth with increasing joint noise,\n"
       "a caption-retrieval baseline and a random-motion baseline, and prints a Table-I-style table.\n"
+      "Then Table II (Text-to-HOI: boxes, a table, an armchair, a suitcase lifted, carried, pushed, sat in; 30 fps)\n"
+      "and Table III (walks in voxel rooms around furniture; perturbed walks cut straight through it), with the\n"
+      "physical metrics (Collision, Contact, Collision_s, penetration, foot sliding) next to FID/R-precision.\n"
+      "--out results/demo.json writes demo.json (Table I), demo_hoi.json and demo_scene.json.\n"
       "Example:\n  unihm-eval demo --out results/demo.json\n"
-      "  unihm-eval demo --export sets/   # also write the sets, to try `unihm-eval score` on them");
+      "  unihm-eval demo --export sets/   # also write the sets (and hoi/objects, scene/scenes) for `score`\n"
+      "  unihm-eval score --gt sets/hoi/test.npz --gen sets/hoi/object_left_behind.npz --features kinetic");
   cmd->add_option("--out", o->out, "results JSON to write");
   cmd->add_option("--features", o->features,
                   "'embedded' (the trained synthetic evaluator: fills R-precision and MM Dist), 'kinetic' or "
@@ -120,6 +140,22 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--export", o->export_dir, "also write the generated sets as .npz files into this folder");
   cmd->add_option("--decimals", o->decimals, "decimals in the terminal table")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "no progress bar");
+  cmd->add_flag("--export-only", o->export_only, "write the sets (--export DIR) and stop, without scoring");
+  cmd->add_flag("--no-hoi", [o](std::int64_t) { o->physical.hoi = false; }, "skip Table II (Text-to-HOI)");
+  cmd->add_flag("--no-scene", [o](std::int64_t) { o->physical.scene = false; }, "skip Table III (in-scene)");
+  cmd->add_option("--hoi-train", o->physical.hoi_bench.train_motions, "HOI training sequences")->capture_default_str();
+  cmd->add_option("--hoi-test", o->physical.hoi_bench.test_motions, "HOI test sequences")->capture_default_str();
+  cmd->add_option("--scene-train", o->physical.scene_bench.train_motions, "scene training sequences")
+      ->capture_default_str();
+  cmd->add_option("--scene-test", o->physical.scene_bench.test_motions, "scene test sequences")->capture_default_str();
+  cmd->add_option("--hoi-features", o->physical.features,
+                  "embedding of Tables II/III: 'embedded' (synthetic_hoi_evaluator.safetensors, trained on these "
+                  "sequences), 'kinetic', 'geometric' or an evaluator file")
+      ->capture_default_str();
+  cmd->add_option("--hoi-noise-cm", o->physical.noise_cm, "joint noise of the GT + noise rows of Tables II/III (cm)")
+      ->capture_default_str();
+  cmd->add_option("--proxy-points", o->physical.proxy_points, "proxy body points per capsule (physical metrics)")
+      ->capture_default_str();
   cmd->callback([o, &action] { action = [o] { return run_demo(*o); }; });
 }
 

@@ -2,12 +2,14 @@
 #include <fmt/format.h>
 
 #include <filesystem>
+#include <optional>
 
 #include "evaluator/cli/commands.hpp"
 #include "evaluator/cli/progress.hpp"
 #include "evaluator/cli/report_output.hpp"
 #include "evaluator/input_error.hpp"
 #include "evaluator/motion_set.hpp"
+#include "evaluator/physical_scoring.hpp"
 #include "evaluator/protocol_draws.hpp"
 #include "evaluator/cli/score_options.hpp"
 #include "evaluator/shards.hpp"
@@ -15,6 +17,17 @@
 namespace unihm::cli {
 
 namespace {
+bool wants_physical(const ScoreOptions& o, const ScoreInputs& in) {
+  if (o.no_physical) return false;
+  bool any = carries_physical_inputs(in.gt);
+  for (const auto& g : in.gens) any = any || carries_physical_inputs(g);
+  return any;
+}
+
+std::string beside_gt(const ScoreOptions& o, const std::string& folder) {
+  return (std::filesystem::path(o.gt).parent_path() / folder).string();
+}
+
 int run_score(const ScoreOptions& o) {
   auto in = load_score_inputs(o);
   ProgressBar bar(!o.quiet);
@@ -27,12 +40,16 @@ int run_score(const ScoreOptions& o) {
     fmt::print("shard {} written to {}\n", o.shard, o.out);
     return 0;
   }
+  // Physical metrics first: a missing mesh or grid fails before the long protocol runs.
+  std::optional<PhysicalRows> physical;
+  if (wants_physical(o, *in)) physical = compute_physical_rows(in->gt, in->models, physical_options(o), in->settings.max_generated);
   std::unique_ptr<ProtocolDraws> draws =
       o.replay.empty() ? make_stream_draws(in->settings.seed) : make_replay_draws(o.replay, in->settings.replications);
   RecordingDraws recorder(std::move(draws), in->settings.replications);
   ScoreReport report = run_protocol(in->gt, in->models, *in->extractor, in->settings, progress, &recorder);
   bar.update(0, 0, "");
   report.driver = o.driver;
+  if (physical) append_physical_series(report, *physical, in->settings.seed, in->settings.replications);
   if (!o.dump_draws.empty()) recorder.write(o.dump_draws);
   emit_report(report, in->labels, o.out, o.decimals);
   return 0;
@@ -104,6 +121,53 @@ std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o) {
   return in;
 }
 
+PhysicalOptions physical_options(const ScoreOptions& o) {
+  PhysicalOptions p;
+  p.objects_dir = o.objects_dir.empty() ? beside_gt(o, "objects") : o.objects_dir;
+  p.scenes_dir = o.scenes_dir.empty() ? beside_gt(o, "scenes") : o.scenes_dir;
+  p.body_model = o.body_model;
+  if (!(o.contact_threshold > 0.0f)) throw InputError("", "--contact-threshold", "must be a positive distance in metres");
+  p.contact_threshold = p.contact_ratio_threshold = o.contact_threshold;
+  p.chois_rotation_compat = o.chois_rotation;
+  if (o.sdf_grid == "exact") {
+    p.sdf_mode = ObjectSdfMode::exact;
+  } else if (o.sdf_grid == "chois256") {
+    p.sdf_mode = ObjectSdfMode::chois256;
+  } else {
+    throw InputError("", "--sdf-grid", "'" + o.sdf_grid + "' is not exact or chois256");
+  }
+  if (o.scene_out_of_bounds == "free") {
+    p.scene_out_of_bounds = OutOfBounds::free;
+  } else if (o.scene_out_of_bounds == "occupied") {
+    p.scene_out_of_bounds = OutOfBounds::occupied;
+  } else {
+    throw InputError("", "--scene-out-of-bounds", "'" + o.scene_out_of_bounds + "' is not free or occupied");
+  }
+  return p;
+}
+
+void add_physical_options(CLI::App* cmd, ScoreOptions& o) {
+  cmd->add_option("--objects", o.objects_dir,
+                  "folder of object meshes <object_name>.ply|.obj (default: objects/ beside --gt)");
+  cmd->add_option("--scenes", o.scenes_dir,
+                  "folder of scene grids <scene_name>.npy (+ <scene_name>.json with min and voxel_size; default: "
+                  "scenes/ beside --gt)");
+  cmd->add_option("--body-model", o.body_model,
+                  "SMPL/SMPL-X .npz: body points by skinning root_trans/root_orient/body_pose (default: the "
+                  "'vertices' key, else a capsule proxy body over the 22 joints)");
+  cmd->add_option("--contact-threshold", o.contact_threshold, "contact distance in metres (CHOIS and UniHM: 0.05)")
+      ->capture_default_str();
+  cmd->add_flag("--chois-rotation", o.chois_rotation,
+                "map body points into the object frame with R (p - t) as CHOIS's code does, to reproduce published "
+                "numbers (default: the correct R^T (p - t))");
+  cmd->add_option("--sdf-grid", o.sdf_grid,
+                  "object signed distance: 'exact' mesh distance, or 'chois256' (CHOIS's 256^3 grid, trilinear)")
+      ->capture_default_str();
+  cmd->add_option("--scene-out-of-bounds", o.scene_out_of_bounds,
+                  "body points outside a scene grid count as 'free' or 'occupied' (TRUMANS/LINGO model code)")
+      ->capture_default_str();
+  cmd->add_flag("--no-physical", o.no_physical, "skip the physical metrics even when the sets name objects or scenes");
+}
 
 void add_score_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<ScoreOptions>();
@@ -113,8 +177,16 @@ void add_score_command(CLI::App& app, Action& action) {
       "Motion sets are .npz files (README: 'Motion set files'). Each replication draws new random crops\n"
       "for every set, embeds them, and scores FID against a fresh ground-truth pass; diversity and\n"
       "multimodality pairs follow numpy's legacy stream seeded once with --seed. Exit codes: 0 success,\n"
-      "2 bad input (the message names the file, the key and the sample).");
+      "2 bad input (the message names the file, the key and the sample).\n\n"
+      "Physical metrics: when a set has 'object_name' (with object_trans (N,T,3), object_rot (N,T,3,3)) or\n"
+      "'scene_name', score also computes contact (contact_ratio, contact_chois), penetration, object\n"
+      "collision (collision_object, collision_omomo), scene collision (collision_scene) and foot_sliding\n"
+      "for the ground truth and every --gen set, the same way. Meshes come from --objects (default\n"
+      "objects/ beside --gt), grids from --scenes (default scenes/). Their per-replication values are a\n"
+      "deterministic bootstrap over motions seeded by --seed (README: 'Physical metrics').\n"
+      "  unihm-eval score --gt hoi/test.npz --gen hoi/mine.npz --objects hoi/objects --out hoi.json");
   add_protocol_options(cmd, *o);
+  add_physical_options(cmd, *o);
   cmd->add_option("--shard", o->shard,
                   "embed only shard i of n (\"i/n\") and write it to --out; `unihm-eval merge` scores the shards");
   cmd->callback([o, &action] { action = [o] { return run_score(*o); }; });

@@ -7,6 +7,7 @@
 
 #include "evaluator/cli/commands.hpp"
 #include "evaluator/feature_extractor.hpp"
+#include "evaluator/physical_metrics.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
 
@@ -19,9 +20,16 @@ struct ScoreOptions {
   ProtocolSettings protocol;
   bool no_crops = false, quiet = false;
   int decimals = 3;
+  // Physical metrics (score only): folders default to objects/ and scenes/ beside --gt.
+  std::string objects_dir, scenes_dir, body_model, sdf_grid = "exact", scene_out_of_bounds = "free";
+  float contact_threshold = 0.05f;
+  bool chois_rotation = false, no_physical = false;
 };
 
 void add_protocol_options(CLI::App* cmd, ScoreOptions& o);
+void add_physical_options(CLI::App* cmd, ScoreOptions& o);
+// The physical options of a run (folders resolved); InputError naming the flag on a bad value.
+PhysicalOptions physical_options(const ScoreOptions& o);
 
 // The sets of a run, loaded and validated, and what the protocol needs of them.
 struct ScoreInputs {

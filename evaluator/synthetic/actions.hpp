@@ -41,9 +41,19 @@ struct ActionParams {
 // Draws the parameters of a motion of `family`; frames in [min_frames, max_frames].
 ActionParams sample_action(Family family, Rng& rng, double fps, int min_frames, int max_frames);
 
+// SMPL-style parameters of a synthesized motion, per frame: root_trans (3), root_orient (3) and
+// body_pose (21 x 3) axis-angle (Rodrigues vectors) of the local joint rotations, the root's including
+// the heading. With rest joints R = the absolute rest positions of make_skeleton(params.scale),
+// SMPL forward kinematics (G_0 = R_0, G_j = G_parent R_j, p_0 = R_0 + root_trans,
+// p_j = p_parent + G_parent (R_j - R_parent)) reproduces the written joints.
+struct SmplTrack {
+  std::vector<float> root_trans, root_orient, body_pose;  // frames x 3, frames x 3, frames x 63
+};
+
 // Joint positions of the motion, `params.frames` x 22 x 3 floats written to out (metres, y-up,
 // starting near the origin). Bone lengths are those of make_skeleton(params.scale) in every frame.
-void synthesize(const ActionParams& params, double fps, float* out);
+// If `smpl` is given it receives the same motion as SMPL parameters (the joints are unchanged).
+void synthesize(const ActionParams& params, double fps, float* out, SmplTrack* smpl = nullptr);
 
 }  // namespace unihm::synthetic
 

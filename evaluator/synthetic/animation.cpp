@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "evaluator/synthetic/actions.hpp"
 
 namespace unihm::synthetic {
@@ -439,6 +441,27 @@ Frame squatting(const ActionParams& p, double s, double dt, Anchor& anchor) {
   return f;
 }
 
+// Rodrigues vector of a rotation matrix (Eigen's quaternion route stays accurate near 0 and pi).
+Eigen::Vector3d axis_angle(const Eigen::Matrix3d& r) {
+  const Eigen::AngleAxisd aa(r);
+  return aa.angle() * aa.axis();
+}
+
+// Frame t of the SMPL track: the pose's local rotations and the translation that puts the SMPL
+// pelvis (rest pelvis + root_trans) where the joints were written.
+void store_smpl(const Pose& pose, const Eigen::Vector3d& pelvis, const Eigen::Vector3d& rest_pelvis, int t,
+                SmplTrack& smpl) {
+  const Eigen::Vector3d trans = pelvis - rest_pelvis, root = axis_angle(pose.local[0]);
+  for (int k = 0; k < 3; ++k) {
+    smpl.root_trans[3 * t + k] = static_cast<float>(trans[k]);
+    smpl.root_orient[3 * t + k] = static_cast<float>(root[k]);
+  }
+  for (int j = 1; j < kJoints; ++j) {
+    const Eigen::Vector3d v = axis_angle(pose.local[j]);
+    for (int k = 0; k < 3; ++k) smpl.body_pose[63 * t + 3 * (j - 1) + k] = static_cast<float>(v[k]);
+  }
+}
+
 Frame animate(const ActionParams& p, double s, double dt, Anchor& anchor) {
   anchor = Anchor::none;
   switch (p.family) {
@@ -480,8 +503,13 @@ double action_duration(const ActionParams& p) {
   }
 }
 
-void synthesize(const ActionParams& p, double fps, float* out) {
+void synthesize(const ActionParams& p, double fps, float* out, SmplTrack* smpl) {
   const Skeleton sk = make_skeleton(p.scale);
+  if (smpl) {
+    smpl->root_trans.assign(static_cast<std::size_t>(p.frames) * 3, 0.0f);
+    smpl->root_orient.assign(static_cast<std::size_t>(p.frames) * 3, 0.0f);
+    smpl->body_pose.assign(static_cast<std::size_t>(p.frames) * 63, 0.0f);
+  }
   const double dt = 1.0 / fps;
   static constexpr int kFeet[4] = {kLAnkle, kRAnkle, kLFoot, kRFoot};
   Eigen::Vector3d joints[kJoints];
@@ -517,6 +545,7 @@ void synthesize(const ActionParams& p, double fps, float* out) {
       o[3 * j + 1] = static_cast<float>(joints[j].y() + shift_y);
       o[3 * j + 2] = static_cast<float>(joints[j].z() + shift_z);
     }
+    if (smpl) store_smpl(f.pose, joints[0] + Eigen::Vector3d(shift_x, shift_y, shift_z), sk.offset[0], t, *smpl);
     // move on: body-frame displacement rotated by the current heading (forward = (sin, 0, cos),
     // left = (cos, 0, -sin))
     const double sn = std::sin(heading), cs = std::cos(heading);

@@ -6,7 +6,7 @@
 //    ln((1 + N_train) / (1 + df(w))) + 1 from the training captions; words unseen in training are
 //    dropped. Cosine similarity of the tf-idf vectors (0 if either is empty); the best training
 //    motion wins, ties to the lowest index. The retrieved motion is copied with its own length; the
-//    test captions are kept.
+//    test captions are kept, and the training motion's object / scene keys come with it.
 //  - random_motion_baseline: item i copies training motion floor(u * N_train), u uniform from
 //    derive_seed(seed, 4, i).
 #include <algorithm>
@@ -88,6 +88,9 @@ MotionSet copy_from_train(const MotionSet& train, const MotionSet& test, const s
     std::copy(train.frame(k, 0), train.frame(k, 0) + len * kNumJoints * 3, out.frame(i, 0));
     out.lengths[i] = len;
   }
+  // Object and scene keys travel with the motion they belong to (HOI / scene benchmarks); sets
+  // without extras, like the text-to-motion benchmark's, are unchanged.
+  if (!train.extras.empty() && train.max_frames == out.max_frames) out.extras = train.subset(src).extras;
   return out;
 }
 

@@ -1,0 +1,189 @@
+// Tables II and III of `unihm-eval demo` (demo_physical.hpp). Rows, Table II: ground truth, GT +
+// joint noise, the object left behind (hands leave it), the object pushed into the body, caption
+// retrieval and random training motions (each with its own object and poses). Table III: ground
+// truth, GT + noise, the same walks on straight paths through the central obstacle, caption
+// retrieval, random. Meshes and grids are written to the export folder, or to a temporary folder
+// removed afterwards, because the physical driver reads them from folders as `score` does.
+#include "evaluator/cli/demo_physical.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "evaluator/cli/progress.hpp"
+#include "evaluator/feature_extractor.hpp"
+#include "evaluator/physical_scoring.hpp"
+#include "evaluator/results_json.hpp"
+#include "evaluator/synthetic/benchmark.hpp"
+#include "reports/paper_table.hpp"
+#include "reports/results_reader.hpp"
+
+namespace unihm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Row {
+  std::string label, slug;
+  MotionSet motions;
+};
+
+std::vector<Row> hoi_rows(const HoiBenchmark& b, const DemoPhysicalOptions& o, std::uint64_t seed) {
+  std::vector<Row> rows;
+  rows.push_back({fmt::format("GT + noise {} cm", o.noise_cm), fmt::format("noise_{}cm", o.noise_cm),
+                  with_joint_noise(b.test, o.noise_cm / 100.0f, seed + 310)});
+  rows.push_back({"object left behind", "object_left_behind", object_left_behind(b.test)});
+  rows.push_back({fmt::format("object {} cm into the body", o.into_body_m * 100), "object_into_body",
+                  object_into_body(b.test, o.into_body_m)});
+  rows.push_back({"caption retrieval (train)", "caption_retrieval", caption_retrieval_baseline(b.train, b.test)});
+  rows.push_back({"random motion (train)", "random_motion", random_motion_baseline(b.train, b.test, seed + 320)});
+  return rows;
+}
+
+std::vector<Row> scene_rows(const SceneBenchmark& b, const DemoPhysicalOptions& o, std::uint64_t seed) {
+  std::vector<Row> rows;
+  rows.push_back({fmt::format("GT + noise {} cm", o.noise_cm), fmt::format("noise_{}cm", o.noise_cm),
+                  with_joint_noise(b.test, o.noise_cm / 100.0f, seed + 410)});
+  rows.push_back({"paths through obstacles", "through_obstacles", b.test_through});
+  rows.push_back({"caption retrieval (train)", "caption_retrieval", caption_retrieval_baseline(b.train, b.test)});
+  rows.push_back({"random motion (train)", "random_motion", random_motion_baseline(b.train, b.test, seed + 420)});
+  return rows;
+}
+
+void save_rows(const std::string& dir, const MotionSet& train, const MotionSet& test, const std::vector<Row>& rows) {
+  fs::create_directories(dir);
+  save_motion_set(dir + "/train.npz", train);
+  save_motion_set(dir + "/test.npz", test);
+  for (const auto& r : rows) save_motion_set(dir + "/" + r.slug + ".npz", r.motions);
+}
+
+std::unique_ptr<FeatureExtractor> hoi_extractor(const std::string& spec) {
+  if (spec != "embedded") return make_feature_extractor(spec);
+  const std::string path = embedded_hoi_evaluator_path();
+  if (fs::exists(path)) return make_feature_extractor(path);
+  fmt::print(stderr, "unihm-eval: warning: {} not found: Tables II and III use kinetic features (no R-precision)\n",
+             path);
+  return make_feature_extractor("kinetic");
+}
+
+struct TableJob {
+  std::string title, dataset, slug;
+  TableLayout layout;
+  const MotionSet* gt;
+  const std::vector<Row>* rows;
+  PhysicalOptions physical;
+};
+
+void score_and_print(const TableJob& job, const DemoPhysicalOptions& o, const ProtocolSettings& protocol,
+                     const std::string& out_path) {
+  std::vector<ModelInput> models;
+  RunLabels labels{job.dataset, "", "synthetic:" + job.slug + "/test", {}, {}};
+  for (const auto& r : *job.rows) {
+    models.push_back({r.label, &r.motions, nullptr});
+    labels.model_files.push_back("synthetic:" + job.slug + "/" + r.slug);
+    labels.mm_files.push_back("");
+  }
+  auto fx = hoi_extractor(o.features);
+  const PhysicalRows physical = compute_physical_rows(*job.gt, models, job.physical);
+  ProgressBar bar(!o.quiet);
+  ScoreReport report = run_protocol(*job.gt, models, *fx, protocol,
+                                    [&](int d, int t, const std::string& w) { bar.update(d, t, w); });
+  bar.update(0, 0, "");
+  append_physical_series(report, physical, protocol.seed, protocol.replications);
+  for (const auto& w : report.warnings) fmt::print(stderr, "unihm-eval: warning: {}\n", w);
+  const auto results = results_to_json(report, labels);
+  const ResultsFile file = parse_results(results, job.title);
+  fmt::print("\n{} ({} test sequences at {} fps; {} features, {} replications)\n", job.title, job.gt->num_motions,
+             job.gt->fps, report.features, protocol.replications);
+  fmt::print("{}", render_paper_table({file}, TableOptions{TableFormat::markdown, job.layout, {}, o.decimals}));
+  std::vector<std::string> details = {"penetration", "penetration_hand", "contact_chois", "collision_omomo_frames",
+                                      "foot_sliding"};
+  if (job.layout == TableLayout::scene) details = {"collision_scene_frames", "foot_sliding"};
+  fmt::print("\nphysical details:\n{}",
+             render_paper_table({file}, TableOptions{TableFormat::markdown, job.layout, details, o.decimals}));
+  if (!out_path.empty()) {
+    write_results_json(out_path, results);
+    fmt::print("results written to {}\n", out_path);
+  }
+}
+
+// The folder meshes / grids are read from: under the export folder, else a temporary one.
+struct AssetDir {
+  std::string path;
+  bool temporary = false;
+  ~AssetDir() {
+    std::error_code ec;
+    if (temporary) fs::remove_all(path, ec);
+  }
+};
+void assets_in(AssetDir& d, const std::string& export_dir, const std::string& part) {
+  if (!export_dir.empty()) {
+    d.path = (fs::path(export_dir) / part).string();
+    return;
+  }
+  d.path = (fs::temp_directory_path() / fmt::format("unihm-demo-{}-{}", static_cast<long>(::getpid()), part)).string();
+  d.temporary = true;
+}
+
+std::string out_path(const std::string& stem, const char* suffix) {
+  if (stem.empty()) return "";
+  const fs::path p(stem);
+  return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+}
+
+}  // namespace
+
+std::string embedded_hoi_evaluator_path() {
+  if (const char* env = std::getenv("UNIHM_EMBEDDED_HOI_EVALUATOR")) return env;
+  return (fs::path(embedded_evaluator_path()).parent_path() / "synthetic_hoi_evaluator.safetensors").string();
+}
+
+void export_physical_sets(const std::string& dir, const DemoPhysicalOptions& o, std::uint64_t seed) {
+  if (o.hoi) {
+    const HoiBenchmark b = make_hoi_benchmark(o.hoi_bench);
+    save_rows(dir + "/hoi", b.train, b.test, hoi_rows(b, o, seed));
+    write_objects(dir + "/hoi/objects", b.objects);
+  }
+  if (o.scene) {
+    const SceneBenchmark b = make_scene_benchmark(o.scene_bench);
+    save_rows(dir + "/scene", b.train, b.test, scene_rows(b, o, seed));
+    write_scenes(dir + "/scene/scenes", b.scenes);
+  }
+  fmt::print(stderr, "unihm-eval: HOI and scene sets written to {}/hoi and {}/scene\n", dir, dir);
+}
+
+void run_physical_tables(const DemoPhysicalOptions& o, const ProtocolSettings& protocol, std::uint64_t seed,
+                         const std::string& out_stem, const std::string& export_dir) {
+  if (o.hoi) {
+    const HoiBenchmark b = make_hoi_benchmark(o.hoi_bench);
+    const std::vector<Row> rows = hoi_rows(b, o, seed);
+    AssetDir assets;
+    assets_in(assets, export_dir, "hoi");
+    if (!export_dir.empty()) save_rows(assets.path, b.train, b.test, rows);
+    write_objects(assets.path + "/objects", b.objects);
+    PhysicalOptions p;
+    p.objects_dir = assets.path + "/objects";
+    p.proxy_points_per_capsule = o.proxy_points;
+    score_and_print({"Table II: Text-to-HOI (synthetic)", "synthetic HOI (embedded)", "hoi", TableLayout::hoi,
+                     &b.test, &rows, p},
+                    o, protocol, out_path(out_stem, "_hoi"));
+  }
+  if (o.scene) {
+    const SceneBenchmark b = make_scene_benchmark(o.scene_bench);
+    const std::vector<Row> rows = scene_rows(b, o, seed);
+    AssetDir assets;
+    assets_in(assets, export_dir, "scene");
+    if (!export_dir.empty()) save_rows(assets.path, b.train, b.test, rows);
+    write_scenes(assets.path + "/scenes", b.scenes);
+    PhysicalOptions p;
+    p.scenes_dir = assets.path + "/scenes";
+    p.proxy_points_per_capsule = o.proxy_points;
+    score_and_print({"Table III: in-scene motion (synthetic)", "synthetic scenes (embedded)", "scene",
+                     TableLayout::scene, &b.test, &rows, p},
+                    o, protocol, out_path(out_stem, "_scene"));
+  }
+}
+
+}  // namespace unihm::cli

@@ -1,0 +1,37 @@
+#pragma once
+// The demo's Text-to-HOI (Table II) and in-scene (Table III) parts: the synthetic HOI and scene
+// benchmarks, their ground-truth perturbations and baselines, scored with the embedding metrics
+// and the physical metrics, printed in the paper layouts and written as results JSON.
+#include <string>
+#include <vector>
+
+#include "evaluator/protocol.hpp"
+#include "evaluator/synthetic/hoi_benchmark.hpp"
+
+namespace unihm::cli {
+
+struct DemoPhysicalOptions {
+  bool hoi = true, scene = true;
+  HoiBenchmarkOptions hoi_bench;
+  SceneBenchmarkOptions scene_bench;
+  // 'embedded' = evaluator/weights/synthetic_hoi_evaluator.safetensors (trained on these sequences
+  // by tools/train_synthetic_hoi_evaluator.py), or kinetic / geometric / a file.
+  std::string features = "embedded";
+  float noise_cm = 1.0f;
+  float into_body_m = 0.12f;
+  int proxy_points = 8;  // proxy body points per capsule (the score verb's default is 64): keeps the demo quick
+  int decimals = 3;
+  bool quiet = false;
+};
+
+// The synthetic HOI evaluator beside the embedded text-to-motion one.
+std::string embedded_hoi_evaluator_path();
+
+// Writes <dir>/hoi/{train,test,<baseline>}.npz + objects/, <dir>/scene/... + scenes/.
+void export_physical_sets(const std::string& dir, const DemoPhysicalOptions& o, std::uint64_t seed);
+
+// Scores and prints Table II / III; `out_stem` non-empty: writes <out_stem>_hoi.json / _scene.json.
+void run_physical_tables(const DemoPhysicalOptions& o, const ProtocolSettings& protocol, std::uint64_t seed,
+                         const std::string& out_stem, const std::string& export_dir);
+
+}  // namespace unihm::cli

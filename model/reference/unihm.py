@@ -1,0 +1,616 @@
+"""PyTorch twin of the UniHM sampler (model/backbone, denoiser, ddim, sampler_noise, sampler; unihm_spec.md).
+
+Plain torch.nn modules whose state_dict names are the C++ tensor names below "backbone." / "denoiser.":
+  Backbone  causal pre-LN Transformer over [cond tokens][waypoint steps][motion steps] with learned absolute
+            positions; step input = E[token] + MHA(query E[token], keys/values traj_proj(chunk));
+            heads: token_head (next-token logits), cme_head (contextual motion embedding).
+  Denoiser  x0-predicting MLP: h = in_proj(x_t); c = cond_proj(cme) + time MLP(sinusoidal(t));
+            h += fc2(SiLU(fc1(LN(h) + c))) per block; x0 = out_proj(ln_out(h)).
+  DDIM      numpy float64 schedule (scaled-linear betas, x0 parameterisation, eta 0, offset 1, alpha 1 at the end).
+  Noise     the counter-based splitmix64 / Box-Muller stream of model/sampler_noise.hpp, in numpy.
+  UniHM     composes the LFQ-VAE, text, scene and object twins (model/reference/*.py) with the two above:
+            from_config / from_file / export, the two-stage sampling loop (eval mode, no_grad) and the
+            training pieces (teacher_forcing, q_sample) for a trainer.
+The sampling loop here runs the backbone with a cache of each layer's normalised inputs (keys/values are
+re-projected by nn.MultiheadAttention every step), a different route from the C++ KV cache.
+"""
+import math
+import os
+import sys
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from . import lfq_vae as _lfq_vae
+
+_REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+if os.path.join(_REPO, "tests") not in sys.path:
+    sys.path.insert(0, os.path.join(_REPO, "tests"))
+
+M64 = (1 << 64) - 1
+TWO_PI = 2.0 * math.pi
+CHUNK_NOISE, TOKEN_DRAW = 1, 2
+
+# ------------------------------------------------------------------------------------------------
+# Counter-based noise (model/sampler_noise.hpp)
+
+
+def splitmix64(x):
+    """splitmix64 of a python int or a numpy uint64 array (wrapping uint64 arithmetic)."""
+    if isinstance(x, (int, np.integer)) and not isinstance(x, np.ndarray):
+        z = (int(x) + 0x9E3779B97F4A7C15) & M64
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & M64
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & M64
+        return z ^ (z >> 31)
+    with np.errstate(over="ignore"):
+        z = np.asarray(x, np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return z ^ (z >> np.uint64(31))
+
+
+def stream_key(seed, sample, purpose, index):
+    return splitmix64(splitmix64(splitmix64(seed & M64) ^ (sample & M64)) ^ ((purpose << 32) | index))
+
+
+def stream_uniform(key, counters):
+    """[0, 1) doubles: (splitmix64(key + c) >> 11) 2^-53."""
+    with np.errstate(over="ignore"):
+        words = splitmix64(np.uint64(key) + np.asarray(counters, np.uint64))
+    return (words >> np.uint64(11)).astype(np.float64) * 2.0 ** -53
+
+
+def stream_gaussian(key, n):
+    """n float32 normals: Box-Muller pairs on counters (2i, 2i+1), u1 = 1 - uniform(2i)."""
+    pairs = (n + 1) // 2
+    u1 = 1.0 - stream_uniform(key, 2 * np.arange(pairs, dtype=np.uint64))
+    u2 = stream_uniform(key, 2 * np.arange(pairs, dtype=np.uint64) + 1)
+    r = np.sqrt(-2.0 * np.log(u1))
+    out = np.empty(2 * pairs, np.float64)
+    out[0::2] = r * np.cos(TWO_PI * u2)
+    out[1::2] = r * np.sin(TWO_PI * u2)
+    return out[:n].astype(np.float32)
+
+
+# ------------------------------------------------------------------------------------------------
+# DDIM (model/ddim.hpp)
+
+
+class DdimSchedule:
+    def __init__(self, train_steps=1000, steps=20, offset=1, beta_start=0.00085, beta_end=0.012):
+        i = np.arange(train_steps, dtype=np.float64)
+        s0, s1 = math.sqrt(beta_start), math.sqrt(beta_end)
+        betas = (s0 + (s1 - s0) * i / (train_steps - 1)) ** 2
+        self.alphas_cumprod = np.cumprod(1.0 - betas)
+        ratio = train_steps // steps
+        self.timesteps = (np.arange(steps)[::-1] * ratio + offset).astype(np.int64)
+        prev = self.timesteps - ratio
+        self.alpha_bar = self.alphas_cumprod[self.timesteps]
+        self.alpha_bar_prev = np.where(prev >= 0, self.alphas_cumprod[np.maximum(prev, 0)], 1.0)
+        xt = np.sqrt(1.0 - self.alpha_bar_prev) / np.sqrt(1.0 - self.alpha_bar)
+        self.xt_coef = xt.astype(np.float32)
+        self.x0_coef = (np.sqrt(self.alpha_bar_prev) - xt * np.sqrt(self.alpha_bar)).astype(np.float32)
+
+    def q_sample(self, x0, t, noise):
+        """Training noising q(x_t | x0) = sqrt(ab_t) x0 + sqrt(1 - ab_t) noise; t (B,) integer timesteps."""
+        ab = torch.as_tensor(self.alphas_cumprod, dtype=torch.float64)[t].to(x0.dtype)
+        ab = ab.reshape(-1, *([1] * (x0.dim() - 1)))
+        return ab.sqrt() * x0 + (1 - ab).sqrt() * noise
+
+
+def sinusoidal_embedding(t, dim):
+    """[sin(t f_i), cos(t f_i)], f_i = 10000^(-i/(dim/2)), in float64 -> float32; t scalar or (B,)."""
+    t = torch.as_tensor(t, dtype=torch.float64).reshape(-1, 1)
+    half = dim // 2
+    f = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float64) / half)
+    return torch.cat([torch.sin(t * f), torch.cos(t * f)], dim=1).float()
+
+
+# ------------------------------------------------------------------------------------------------
+# Networks
+
+BACKBONE_PAPER = {"layers": 9, "heads": 16, "width": 512, "ffn": 2048, "max_len": 64}
+DENOISER_PAPER = {"blocks": 5, "width": 512, "dof": 6, "frames": 8, "time_dim": 128}
+SAMPLER_DEFAULTS = {"fps": 30, "max_frames": 300, "guidance_scale": 2.5, "ddim_steps": 20, "train_steps": 1000,
+                    "steps_offset": 1, "beta_start": 0.00085, "beta_end": 0.012}
+
+
+class BackboneBlock(nn.Module):
+    def __init__(self, width, heads, ffn):
+        super().__init__()
+        self.ln1 = nn.LayerNorm(width)
+        self.attn = nn.MultiheadAttention(width, heads, batch_first=True)
+        self.ln2 = nn.LayerNorm(width)
+        self.fc1 = nn.Linear(width, ffn)
+        self.fc2 = nn.Linear(ffn, width)
+
+    def forward(self, x, past=None):
+        """x (B, L, W) after `past` (B, P, W) normalised inputs; returns (x, normalised inputs so far)."""
+        h = self.ln1(x)
+        keys = h if past is None else torch.cat([past, h], dim=1)
+        p, n = keys.shape[1] - h.shape[1], h.shape[1]
+        mask = torch.ones(n, p + n, dtype=torch.bool).triu(p + 1)  # True = hidden: key j > p + i
+        x = x + self.attn(h, keys, keys, attn_mask=mask, need_weights=False)[0]
+        x = x + self.fc2(F.gelu(self.fc1(self.ln2(x))))
+        return x, keys
+
+
+class Backbone(nn.Module):
+    def __init__(self, codes, dof, text_dim, scene_dim=0, object_dim=0, layers=9, heads=16, width=512, ffn=2048,
+                 max_len=64, frames=8):
+        super().__init__()
+        self.cfg = dict(layers=layers, heads=heads, width=width, ffn=ffn, max_len=max_len)
+        self.codes, self.dof, self.frames = codes, dof, frames
+        self.token_embedding = nn.Embedding(codes + 1, width)  # index `codes` = NULL (waypoint steps)
+        self.pos_embedding = nn.Parameter(torch.randn(max_len, width) * 0.1)
+        self.null_text = nn.Parameter(torch.randn(width) * 0.1)
+        self.text_proj = nn.Linear(text_dim, width)
+        self.scene_proj = nn.Linear(scene_dim, width) if scene_dim else None
+        self.object_proj = nn.Linear(object_dim, width) if object_dim else None
+        self.traj_proj = nn.Linear(dof, width)
+        self.fusion = nn.MultiheadAttention(width, heads, batch_first=True)
+        self.blocks = nn.ModuleList([BackboneBlock(width, heads, ffn) for _ in range(layers)])
+        self.ln_final = nn.LayerNorm(width)
+        self.token_head = nn.Linear(width, codes)
+        self.cme_head = nn.Linear(width, width)
+
+    def config(self, prefix="backbone."):
+        return {prefix + k: str(v) for k, v in self.cfg.items()}
+
+    def step_input(self, tokens, chunks):
+        """tokens (B, L) long, normalised chunks (B, L, frames, dof) -> (B, L, W)."""
+        b, n = tokens.shape
+        e = self.token_embedding(tokens)
+        kv = self.traj_proj(chunks.reshape(b * n, self.frames, self.dof))
+        fused = self.fusion(e.reshape(b * n, 1, -1), kv, kv, need_weights=False)[0]
+        return e + fused.reshape(b, n, -1)
+
+    def forward(self, x, cache=None, start=0):
+        """x (B, L, W) at positions start.. ; cache: per-layer normalised inputs (or None). -> (hidden, cache)."""
+        x = x + self.pos_embedding[start:start + x.shape[1]]
+        new_cache = []
+        for i, block in enumerate(self.blocks):
+            x, keys = block(x, None if cache is None else cache[i])
+            new_cache.append(keys)
+        return self.ln_final(x), new_cache
+
+
+class DenoiserBlock(nn.Module):
+    def __init__(self, width):
+        super().__init__()
+        self.ln = nn.LayerNorm(width)
+        self.fc1 = nn.Linear(width, width)
+        self.fc2 = nn.Linear(width, width)
+
+    def forward(self, h, c):
+        return h + self.fc2(F.silu(self.fc1(self.ln(h) + c)))
+
+
+class Denoiser(nn.Module):
+    def __init__(self, cond_dim, dof=6, frames=8, width=512, blocks=5, time_dim=128):
+        super().__init__()
+        self.cfg = dict(dof=dof, frames=frames, width=width, blocks=blocks, time_dim=time_dim)
+        chunk = frames * dof
+        self.in_proj = nn.Linear(chunk, width)
+        self.cond_proj = nn.Linear(cond_dim, width)
+        self.time_fc1 = nn.Linear(time_dim, width)
+        self.time_fc2 = nn.Linear(width, width)
+        self.blocks = nn.ModuleList([DenoiserBlock(width) for _ in range(blocks)])
+        self.ln_out = nn.LayerNorm(width)
+        self.out_proj = nn.Linear(width, chunk)
+        self.register_buffer("traj_mean", torch.zeros(dof))
+        self.register_buffer("traj_std", torch.ones(dof))
+
+    def config(self, prefix="denoiser."):
+        return {prefix + k: str(v) for k, v in self.cfg.items()}
+
+    def time_embedding(self, t):
+        return self.time_fc2(F.silu(self.time_fc1(sinusoidal_embedding(t, self.cfg["time_dim"]))))
+
+    def forward(self, x_t, cme, t):
+        """x0 (B, frames*dof) from x_t (B or 1, frames*dof), cme (B, W), t scalar or (B,)."""
+        h = self.in_proj(x_t).expand(cme.shape[0], -1)
+        c = self.cond_proj(cme) + self.time_embedding(t)
+        for block in self.blocks:
+            h = block(h, c)
+        return self.out_proj(self.ln_out(h))
+
+
+# ------------------------------------------------------------------------------------------------
+# Components of other twins
+
+
+class TextTwin(nn.Module):
+    """The text twins (builtin_text.BuiltinTextModel, clip_text.ClipTextTower + bpe.BpeTokenizer) behind one face:
+    encode(text) -> (dim,) features, export_tensors(prefix), from_tensors(...)."""
+
+    def __init__(self, kind, net, bpe_path=None):
+        super().__init__()
+        self.kind, self.net, self.bpe_path = kind, net, bpe_path
+        self._tokenizer = None
+
+    @property
+    def dim(self):
+        return int(self.net.proj.out_features if self.kind == "builtin" else self.net.text_projection.shape[1])
+
+    @classmethod
+    def from_config(cls, cfg, seed=0):
+        cfg = dict(cfg)
+        kind = cfg.pop("encoder", "builtin")
+        bpe_path = cfg.pop("bpe_path", None)
+        if kind == "builtin":
+            from .builtin_text import BuiltinTextModel
+            vocab = cfg.pop("vocab", ["a", "person", "walks", "forward", "jumps", "sits", "down", "turns", "left",
+                                      "right", "waves", "runs", "picks", "up", "box", "chair", "the", "and"])
+            net = BuiltinTextModel(vocab, **cfg).randomize(seed)
+        else:
+            from .clip_text import ClipTextTower
+            net = ClipTextTower(**cfg).randomize(seed)
+        return cls(kind, net.eval(), bpe_path)
+
+    @classmethod
+    def from_tensors(cls, tensors, meta, kind, bpe_path=None):
+        prefix = "text." if kind == "clip" else "builtin_text."
+        sd = {k[len(prefix):]: torch.as_tensor(np.asarray(v, np.float32)) for k, v in tensors.items()
+              if k.startswith(prefix)}
+        if kind == "clip":
+            from .clip_text import ClipTextTower
+            vocab, width = sd["token_embedding.weight"].shape
+            net = ClipTextTower(vocab=vocab, context=sd["positional_embedding"].shape[0], width=width,
+                                layers=int(meta["text.layers"]), heads=int(meta["text.heads"]),
+                                embed_dim=sd["text_projection"].shape[1])
+        else:
+            from .builtin_text import BuiltinTextModel
+            words = meta.get("builtin_text.vocab", "").split()
+            layers = int(meta.get("builtin_text.layers", sum(1 for k in sd if k.endswith("ln_1.weight"))))
+            net = BuiltinTextModel(words, width=sd["token_embedding.weight"].shape[1], layers=layers,
+                                   heads=int(meta.get("builtin_text.heads", 4)), ffn=sd["layers.0.fc1.weight"].shape[0],
+                                   max_words=int(meta.get("builtin_text.max_words",
+                                                          sd["positional_embedding"].shape[0] - 1)),
+                                   out_dim=sd["proj.weight"].shape[0])
+        net.load_state_dict(sd)
+        return cls(kind, net.eval(), bpe_path)
+
+    def export_tensors(self, prefix):
+        tensors = {prefix + k: v.detach().float().numpy().copy() for k, v in self.net.state_dict().items()}
+        if self.kind == "clip":
+            meta = {"text.layers": str(len(self.net.transformer.resblocks)),
+                    "text.heads": str(self.net.transformer.resblocks[0].attn.num_heads)}
+        else:
+            n = self.net
+            meta = {"builtin_text.vocab": " ".join(n.vocab_words), "builtin_text.heads": str(n.heads),
+                    "builtin_text.layers": str(len(n.layers)), "builtin_text.max_words": str(n.max_words)}
+        return tensors, meta
+
+    def encode(self, text):
+        if self.kind == "builtin":
+            return self.net([text])[0]
+        if self._tokenizer is None:
+            if self.bpe_path is None:
+                raise ValueError("a CLIP text encoder needs bpe_path (CLIP's merges file)")
+            from .bpe import BpeTokenizer
+            self._tokenizer = BpeTokenizer(self.bpe_path)
+        ids = torch.from_numpy(self._tokenizer.tokenize([text], self.net.positional_embedding.shape[0]))
+        return self.net(ids)[0]
+
+
+def _object_module():
+    from . import pointnet2 as mod
+    return mod
+
+
+def _scene_module():
+    from . import scene_vit as mod
+    return mod
+
+
+def _load_component(cls, tensors, metadata, prefix):
+    if hasattr(cls, "from_tensors"):
+        return cls.from_tensors(tensors, metadata, prefix=prefix)
+    model = cls.from_config({k: v for k, v in metadata.items() if k.startswith(prefix)})
+    state = {k[len(prefix):]: torch.as_tensor(np.asarray(v)) for k, v in tensors.items() if k.startswith(prefix)}
+    model.load_state_dict(state)
+    return model
+
+
+def _pointnet_config(meta, prefix="object."):
+    """PointNet2Encoder's nested config from weight-file metadata (pointnet2.PointNet2Encoder.config's inverse)."""
+    from .pointnet2 import PAPER_CONFIG
+    cfg = {k: (dict(v) if isinstance(v, dict) else v) for k, v in PAPER_CONFIG.items()}
+    get = lambda k: meta.get(prefix + k)
+    if get("num_points"):
+        cfg["num_points"] = int(get("num_points"))
+    if get("dim"):
+        cfg["dim"] = int(get("dim"))
+    if get("bn_eps"):
+        cfg["bn_eps"] = float(get("bn_eps"))
+    for level in ("sa1", "sa2", "sa3"):
+        if get(level + ".mlp"):
+            cfg[level]["mlp"] = tuple(int(x) for x in get(level + ".mlp").split(","))
+        for key, conv in (("npoint", int), ("radius", float), ("nsample", int)):
+            if level != "sa3" and get(f"{level}.{key}"):
+                cfg[level][key] = conv(get(f"{level}.{key}"))
+    return cfg
+
+
+def _pointnet_from_tensors(tensors, meta, prefix="object."):
+    net = _object_module().PointNet2Encoder(_pointnet_config(meta, prefix))
+    state = {k[len(prefix):]: torch.as_tensor(np.asarray(v)) for k, v in tensors.items() if k.startswith(prefix)}
+    net.load_state_dict(state)
+    return net.eval()
+
+
+class UniHM(nn.Module):
+    """All networks of one checkpoint. Build with from_config (random weights) or from_file."""
+
+    def __init__(self, vae, text, text_kind, backbone, denoiser, scene=None, obj=None, sampler=None, extra_meta=None):
+        super().__init__()
+        self.vae, self.text, self.text_kind = vae, text, text_kind
+        self.scene, self.object = scene, obj
+        self.backbone, self.denoiser = backbone, denoiser
+        self.settings = dict(SAMPLER_DEFAULTS, **(sampler or {}))
+        self.extra_meta = dict(extra_meta or {})
+        s = self.settings
+        self.schedule = DdimSchedule(int(s["train_steps"]), int(s["ddim_steps"]), int(s["steps_offset"]),
+                                     float(s["beta_start"]), float(s["beta_end"]))
+
+    # -------------------------------------------------------------------------------- construction
+    @classmethod
+    def from_config(cls, cfg, seed=0):
+        """cfg: {"vae": lfq cfg, "text": {"encoder": "builtin"|"clip", ...}, "scene": cfg or None,
+        "object": cfg or None, "backbone": {...}, "denoiser": {...}, "sampler": {...}}. Random weights
+        (torch defaults, LayerNorm affine and normalisation statistics perturbed so every parameter matters)."""
+        torch.manual_seed(seed)
+        vae = _lfq_vae.LfqVae.from_config(cfg.get("vae", {}))
+        text = TextTwin.from_config(cfg.get("text", {"encoder": "builtin"}), seed=seed + 2)
+        kind = text.kind
+        scene = _scene_module().SceneViT.from_config(cfg["scene"]) if cfg.get("scene") is not None else None
+        obj = None
+        if cfg.get("object") is not None:
+            obj = _object_module().PointNet2Encoder(_pointnet_config({"object." + k: (",".join(map(str, v))
+                                                                      if isinstance(v, (list, tuple)) else str(v))
+                                                                      for k, v in cfg["object"].items()}))
+        bcfg = dict(BACKBONE_PAPER, **cfg.get("backbone", {}))
+        dcfg = dict(DENOISER_PAPER, **cfg.get("denoiser", {}))
+        dcfg["frames"] = vae.frames_per_token
+        backbone = Backbone(vae.num_codes, dcfg["dof"], _text_dim(text), _scene_dim(scene), _object_dim(obj),
+                            frames=vae.frames_per_token, **bcfg)
+        denoiser = Denoiser(bcfg["width"], **dcfg)
+        model = cls(vae, text, kind, backbone, denoiser, scene, obj, cfg.get("sampler"))
+        model._perturb(seed)
+        return model.eval()
+
+    def _perturb(self, seed):
+        g = torch.Generator().manual_seed(seed + 1)
+        with torch.no_grad():
+            for m in [self.backbone, self.denoiser]:
+                for mod in m.modules():
+                    if isinstance(mod, nn.LayerNorm):
+                        mod.weight.copy_(1 + 0.2 * torch.randn(mod.weight.shape, generator=g))
+                        mod.bias.copy_(0.1 * torch.randn(mod.bias.shape, generator=g))
+            d = self.denoiser.cfg["dof"]
+            self.denoiser.traj_mean.copy_(0.3 * torch.randn(d, generator=g))
+            self.denoiser.traj_std.copy_(0.5 + torch.rand(d, generator=g))
+
+    @classmethod
+    def from_file(cls, path, bpe_path=None):
+        from reference.safetensors_io import load_file
+        tensors, meta = load_file(path)
+        vae = _lfq_vae.LfqVae.from_tensors(tensors, meta, prefix="vae.")
+        kind = meta.get("text.encoder") or ("clip" if "text.token_embedding.weight" in tensors else "builtin")
+        text = TextTwin.from_tensors(tensors, meta, kind, bpe_path)
+        comps = meta.get("unihm.components")
+        present = (lambda n: n in comps.split(",")) if comps else (lambda n: any(k.startswith(n + ".") for k in tensors))
+        scene = _load_component(_scene_module().SceneViT, tensors, meta, "scene.") if present("scene") else None
+        obj = _pointnet_from_tensors(tensors, meta) if present("object") else None
+        b = {k: int(meta.get("backbone." + k, v)) for k, v in BACKBONE_PAPER.items()}
+        d = {k: int(meta.get("denoiser." + k, v)) for k, v in DENOISER_PAPER.items()}
+        backbone = Backbone(vae.num_codes, d["dof"], _text_dim(text), _scene_dim(scene), _object_dim(obj),
+                            frames=vae.frames_per_token, **b)
+        denoiser = Denoiser(b["width"], **d)
+        for module, prefix in ((backbone, "backbone."), (denoiser, "denoiser.")):
+            state = {k[len(prefix):]: torch.as_tensor(np.asarray(v, np.float32)) for k, v in tensors.items()
+                     if k.startswith(prefix)}
+            module.load_state_dict(state)
+        sampler = {}
+        for k, v in SAMPLER_DEFAULTS.items():
+            if "sampler." + k in meta:
+                sampler[k] = type(v)(meta["sampler." + k]) if not isinstance(v, float) else float(meta["sampler." + k])
+        if "sampler.rest_joints" in meta:
+            sampler["rest_joints"] = [float(x) for x in meta["sampler.rest_joints"].split(",")]
+        return cls(vae, text, kind, backbone, denoiser, scene, obj, sampler).eval()
+
+    def export_tensors(self):
+        """({name: float32 numpy}, metadata) of the whole checkpoint."""
+        tensors, meta = {}, {"unihm.format": "1", "text.encoder": self.text_kind}
+        parts = [(self.vae, "vae."), (self.text, "text." if self.text_kind == "clip" else "builtin_text.")]
+        comps = ["vae", "text", "backbone", "denoiser"]
+        if self.scene is not None:
+            parts.append((self.scene, "scene."))
+            comps.append("scene")
+        if self.object is not None:
+            parts.append((self.object, "object."))
+            comps.append("object")
+        for module, prefix in parts:
+            t, m = module.export_tensors(prefix=prefix)
+            tensors.update(t)
+            meta.update(m)
+        for module, prefix in ((self.backbone, "backbone."), (self.denoiser, "denoiser.")):
+            tensors.update({prefix + k: v.detach().float().numpy().copy() for k, v in module.state_dict().items()})
+            meta.update(module.config(prefix))
+        meta["unihm.components"] = ",".join(comps)
+        for k, v in self.settings.items():
+            meta["sampler." + k] = ",".join(repr(float(x)) for x in v) if k == "rest_joints" else str(v)
+        meta.update(self.extra_meta)
+        return tensors, meta
+
+    def export(self, path):
+        from reference.safetensors_io import save_file
+        tensors, meta = self.export_tensors()
+        save_file(tensors, path, meta)
+
+    # -------------------------------------------------------------------------------- pieces
+    def encode_text(self, text):
+        """Text feature (1, text_dim) float32 tensor."""
+        return torch.as_tensor(self.text.encode(text), dtype=torch.float32).reshape(1, -1)
+
+    def normalise(self, traj):
+        return (traj - self.denoiser.traj_mean) / self.denoiser.traj_std
+
+    def denormalise(self, traj):
+        return traj * self.denoiser.traj_std + self.denoiser.traj_mean
+
+    def cond_inputs(self, text_feature, scene_latent=None, object_latent=None, drop_text=None):
+        """(B, c, W) condition tokens; drop_text (B,) bool swaps the text token for null_text (CFG)."""
+        bb = self.backbone
+        tok = bb.text_proj(text_feature)
+        if drop_text is not None:
+            tok = torch.where(drop_text[:, None], bb.null_text.expand_as(tok), tok)
+        rows = [tok]
+        if scene_latent is not None:
+            rows.append(bb.scene_proj(scene_latent).expand_as(tok))
+        if object_latent is not None:
+            rows.append(bb.object_proj(object_latent).expand_as(tok))
+        return torch.stack(rows, dim=1)
+
+    def teacher_forcing(self, text_feature, waypoints, tokens, chunks, scene_latent=None, object_latent=None,
+                        drop_text=None):
+        """Training forward over whole sequences (B rows).
+        text_feature (B, text_dim); waypoints (B, Wp, dof) and chunks (B, K, frames, dof) normalised; tokens (B, K).
+        Returns logits (B, K, codes) for tokens 0..K-1, cme_waypoints (B, Wp, W) conditioning waypoint chunks
+        0..Wp-1 and cme_chunks (B, K, W) conditioning motion chunks 0..K-1 (feed them to self.denoiser)."""
+        bb = self.backbone
+        b, wp, k = waypoints.shape[0], waypoints.shape[1], tokens.shape[1]
+        cond = self.cond_inputs(text_feature, scene_latent, object_latent, drop_text)
+        c = cond.shape[1]
+        null = torch.full((b, wp), bb.codes, dtype=torch.long)
+        way = bb.step_input(null, waypoints[:, :, None, :].expand(b, wp, bb.frames, bb.dof))
+        motion = bb.step_input(tokens[:, :-1], chunks[:, :-1]) if k > 1 else cond[:, :0]
+        hidden, _ = bb(torch.cat([cond, way, motion], dim=1))
+        cme = bb.cme_head(hidden)
+        logits = bb.token_head(hidden[:, c + wp - 1:c + wp - 1 + k])
+        return logits, cme[:, c - 1:c - 1 + wp], cme[:, c + wp - 1:c + wp - 1 + k]
+
+    def q_sample(self, x0, t, noise):
+        return self.schedule.q_sample(x0, t, noise)
+
+    # -------------------------------------------------------------------------------- sampling
+    @torch.no_grad()
+    def sample(self, text, frames=196, seed=0, sample_index=0, guidance=None, waypoints=None, object_points=None,
+               scene=None, greedy=True, top_k=0, temperature=1.0, object_latent=None, scene_latent=None,
+               timing=None):
+        """One two-stage sample (eval mode). Returns numpy arrays: tokens (K,), waypoints (Wp, dof),
+        trajectory (frames, dof), body_pose (frames, 63). `timing`: a dict that gets ms per stage."""
+        import time
+        clock = time.perf_counter
+        tm = timing if timing is not None else {}
+        for key in ("text", "conditions", "backbone", "denoiser", "decoder"):
+            tm[key] = 0.0
+        bb, dn, s = self.backbone, self.denoiser, self.settings
+        dof, fpt = dn.cfg["dof"], bb.frames
+        scale = float(np.float32(s["guidance_scale"] if guidance is None else guidance))
+        batch = 1 if scale == 1.0 else 2
+        n_way = -(-frames // int(s["fps"]))
+        n_tok = -(-frames // fpt)
+        t0 = clock()
+        feat = self.encode_text(text)
+        tm["text"] += clock() - t0
+        t0 = clock()
+        if scene is not None and scene_latent is None:
+            scene_latent = self.scene.encode(scene)
+        if object_points is not None and object_latent is None:
+            object_latent = self.object.encode(object_points)
+        sl = None if scene_latent is None else torch.as_tensor(np.asarray(scene_latent, np.float32))[None]
+        ol = None if object_latent is None else torch.as_tensor(np.asarray(object_latent, np.float32))[None]
+        tm["conditions"] += clock() - t0
+
+        def guide(a):
+            return a[0:1] if batch == 1 else a[1:2] + scale * (a[0:1] - a[1:2])
+
+        def run_backbone(x, state):
+            t = clock()
+            hidden, state["cache"] = bb(x, state["cache"], state["length"])
+            state["length"] += x.shape[1]
+            last = hidden[:, -1]
+            state["cme"], state["logits"] = bb.cme_head(last), bb.token_head(last)
+            tm["backbone"] += clock() - t
+
+        def denoise(position, cme):
+            t = clock()
+            key = stream_key(seed, sample_index, CHUNK_NOISE, position)
+            x = torch.from_numpy(stream_gaussian(key, fpt * dof))[None]
+            cond = dn.cond_proj(cme)
+            sch = self.schedule
+            for i, ts in enumerate(sch.timesteps):
+                h = dn.in_proj(x).expand(batch, -1)
+                c = cond + dn.time_embedding(int(ts))
+                for block in dn.blocks:
+                    h = block(h, c)
+                x0 = guide(dn.out_proj(dn.ln_out(h)))
+                x = float(sch.x0_coef[i]) * x0 + float(sch.xt_coef[i]) * x
+            tm["denoiser"] += clock() - t
+            return x.reshape(fpt, dof)
+
+        def step(token, chunk, state):
+            t = clock()
+            x = bb.step_input(torch.tensor([[token]]), chunk[None, None]).expand(batch, -1, -1)
+            tm["backbone"] += clock() - t
+            run_backbone(x, state)
+
+        state = {"cache": None, "length": 0}
+        cond = self.cond_inputs(feat, sl, ol)
+        if batch == 2:
+            cond = torch.cat([cond, self.cond_inputs(feat, sl, ol, drop_text=torch.tensor([True]))], dim=0)
+        run_backbone(cond, state)
+        out_way = np.zeros((n_way, dof), np.float32)
+        for j in range(n_way):
+            if waypoints is not None:
+                given = torch.as_tensor(np.asarray(waypoints, np.float32)[j])
+                out_way[j] = given.numpy()
+                wp = self.normalise(given)
+            else:
+                wp = denoise(j, state["cme"]).mean(dim=0)
+                out_way[j] = self.denormalise(wp).numpy()
+            step(bb.codes, wp.expand(fpt, dof), state)
+        tokens, chunks = [], []
+        for k in range(n_tok):
+            tokens.append(self._choose(guide(state["logits"])[0], greedy, top_k, temperature, seed, sample_index, k))
+            chunks.append(denoise(n_way + k, state["cme"]))
+            if k + 1 < n_tok:
+                step(tokens[-1], chunks[-1], state)
+        t0 = clock()
+        body = self.vae.decode(torch.tensor(tokens, dtype=torch.long))
+        body = np.asarray(body.detach() if torch.is_tensor(body) else body, np.float32)[:frames]
+        traj = self.denormalise(torch.cat(chunks, dim=0))[:frames].numpy()
+        tm["decoder"] += clock() - t0
+        for key in list(tm):
+            tm[key] *= 1000.0
+        return {"tokens": np.array(tokens, np.int64), "waypoints": out_way, "trajectory": traj, "body_pose": body}
+
+    @staticmethod
+    def _choose(logits, greedy, top_k, temperature, seed, sample_index, k):
+        z = logits.numpy().astype(np.float32)
+        if greedy:
+            return int(np.argmax(z))
+        z = (z / np.float32(temperature)).astype(np.float32)
+        order = np.argsort(-z, kind="stable")
+        keep = order[:top_k] if top_k > 0 else order
+        p = np.exp(z[keep].astype(np.float64) - float(z[keep[0]]))
+        cum = np.cumsum(p)
+        u = stream_uniform(stream_key(seed, sample_index, TOKEN_DRAW, k), [0])[0] * cum[-1]
+        i = int(np.searchsorted(cum, u, side="right"))
+        return int(keep[min(i, len(keep) - 1)])
+
+
+def _text_dim(text):
+    return text.dim
+
+
+def _scene_dim(scene):
+    return 0 if scene is None else int(scene.cfg["latent"])
+
+
+def _object_dim(obj):
+    return 0 if obj is None else int(obj.cfg["dim"])

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Signed distance: unihm_eval.Mesh against Open3D 0.16's RaycastingScene, one run, same mesh, same
+points, same thread count.
+
+Mesh: a closed 20,480-face icosphere (radius 0.5 m). Points: --points (default 1,257,000 = 120 frames
+x 10,475 SMPL-X vertices) at random directions, radius 0.5 +- 0.3 m. Prints the median wall time of
+--repeats runs of each call and the speed ratio:
+
+  Open3D compute_signed_distance   vs  Mesh.signed_distance            (exact closest point + sign)
+  Open3D compute_distance          vs  Mesh.distance                   (closest point only)
+  (no Open3D equivalent)               Mesh.signed_distance(max_distance=0.05)
+
+Threads: unihm_eval uses OpenMP (OMP_NUM_THREADS is set to --threads before the import); Open3D's
+RaycastingScene calls take nthreads (its own TBB pool), given --threads too.
+
+    /usr/bin/python3 scripts/bench_sdf_vs_open3d.py --build-dir build --threads 2
+
+The script also says whether Open3D's rays work on this machine: when they miss everything (the
+Debian 0.16.1 build against Embree 3.13.5 does here), its compute_signed_distance skips the cost of
+its inside test, so the ratio understates unihm_eval's lead.
+"""
+import argparse
+import os
+import pathlib
+import statistics
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--build-dir", default=os.environ.get("UNIHM_BUILD_DIR", str(ROOT / "build")))
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--points", type=int, default=120 * 10475)
+    p.add_argument("--repeats", type=int, default=5)
+    return p.parse_args()
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main():
+    args = parse_args()
+    os.environ["OMP_NUM_THREADS"] = str(args.threads)
+    sys.path.insert(0, str(pathlib.Path(args.build_dir) / "python"))
+    import numpy as np
+    import open3d as o3d
+    import unihm_eval as u
+
+    mesh = u.sphere_mesh(0.5, 5)
+    g = np.random.default_rng(42)
+    d = g.standard_normal((args.points, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    points = (d * (0.5 + g.uniform(-0.3, 0.3, (args.points, 1)))).astype(np.float32)
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(np.ascontiguousarray(mesh.vertices)),
+                        o3d.core.Tensor(np.ascontiguousarray(mesh.faces, np.uint32)))
+    query = o3d.core.Tensor(points)
+    probe = o3d.core.Tensor(np.array([[0, 0, 0, 1, 0.1, 0.05]], np.float32))
+    rays_work = bool(np.isfinite(scene.cast_rays(probe, nthreads=args.threads)["t_hit"].numpy()[0]))
+
+    ours_sd = mesh.signed_distance(points)  # warm-up and a sanity check against Open3D
+    theirs_sd = scene.compute_signed_distance(query, nthreads=args.threads).numpy()
+    max_diff = float(np.max(np.abs(np.abs(ours_sd) - np.abs(theirs_sd))))
+
+    runs = [
+        ("signed distance", lambda: scene.compute_signed_distance(query, nthreads=args.threads),
+         lambda: mesh.signed_distance(points)),
+        ("distance", lambda: scene.compute_distance(query, nthreads=args.threads), lambda: mesh.distance(points)),
+        ("signed distance, 5 cm cap", None, lambda: mesh.signed_distance(points, max_distance=0.05)),
+    ]
+    print(f"mesh: icosphere, {len(mesh.faces)} faces; points: {args.points}; threads: {args.threads} "
+          f"(OMP_NUM_THREADS, Open3D nthreads); repeats: {args.repeats} (median)")
+    print(f"open3d {o3d.__version__}: rays {'work' if rays_work else 'MISS EVERYTHING (its sign test is free here)'}; "
+          f"max | |d_unihm| - |d_open3d| | = {max_diff:.2e} m; inside fraction unihm {np.mean(ours_sd < 0):.3f}, "
+          f"open3d {np.mean(theirs_sd < 0):.3f}")
+    for name, theirs, ours in runs:
+        t_ours = median_time(ours, args.repeats)
+        line = f"{name:28s} unihm_eval {t_ours:8.3f} s ({args.points / t_ours / 1e6:6.2f} M points/s)"
+        if theirs is not None:
+            t_theirs = median_time(theirs, args.repeats)
+            line += (f" | open3d {t_theirs:8.3f} s ({args.points / t_theirs / 1e6:6.2f} M points/s)"
+                     f" | ratio {t_theirs / t_ours:6.1f}x")
+        print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,70 @@
+"""`unihm-eval demo` Tables II (Text-to-HOI) and III (in-scene): printed in the paper layouts, written as
+results JSON beside --out, and ordered as they must be: ground truth has the least penetration and
+collision and the most contact, noise and perturbations degrade it, straight paths through furniture
+collide with the scene."""
+import json
+import subprocess
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def demo(cli, tmp_path_factory):
+    d = tmp_path_factory.mktemp("demo_physical")
+    r = subprocess.run([cli, "demo", "--train", "64", "--test", "64", "--replications", "2", "--quiet",
+                        "--hoi-train", "60", "--hoi-test", "110", "--scene-train", "40", "--scene-test", "104",
+                        "--out", str(d / "demo.json")], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    return d, r.stdout
+
+
+def rows(path):
+    return {row["model"]: row["metrics"] for row in json.loads(path.read_text())["rows"]}
+
+
+def mean(row, name):
+    return row[name]["mean"]
+
+
+def test_tables_are_printed_in_paper_layouts(demo):
+    _, out = demo
+    assert "Table II: Text-to-HOI" in out and "Table III: in-scene" in out
+    hoi = out[out.index("Table II"):out.index("Table III")]
+    scene = out[out.index("Table III"):]
+    for header in ("FID", "Collision", "Contact"):
+        assert header in hoi
+    assert "Collision_s" in scene
+    assert "object left behind" in hoi and "paths through obstacles" in scene
+
+
+def test_hoi_orderings(demo):
+    d, _ = demo
+    r = rows(d / "demo_hoi.json")
+    gt = r["ground truth"]
+    noise = next(k for k in r if k.startswith("GT + noise"))
+    into = next(k for k in r if "into the body" in k)
+    perturbed = [noise, "object left behind", into]
+    assert mean(gt, "contact_ratio") > 0.97
+    assert mean(gt, "contact_chois") > 0.97
+    assert mean(gt, "penetration") < 2e-4
+    assert mean(gt, "collision_object") < 0.02
+    for k in perturbed:  # the same motions made worse: ground truth is best on every physical column
+        assert mean(gt, "penetration") < mean(r[k], "penetration"), k
+        assert mean(gt, "collision_object") < mean(r[k], "collision_object"), k
+        assert mean(gt, "contact_chois") >= mean(r[k], "contact_chois"), k
+    assert mean(r[noise], "foot_sliding") > mean(gt, "foot_sliding")
+    assert mean(r["object left behind"], "contact_ratio") < mean(gt, "contact_ratio") - 0.2
+    assert mean(r["object left behind"], "contact_chois") < mean(gt, "contact_chois") - 0.2
+    assert mean(r[into], "collision_object") > mean(gt, "collision_object") + 0.3
+    for k in (noise, "caption retrieval (train)", "random motion (train)"):  # other bodies: FID grows
+        assert mean(gt, "fid") < mean(r[k], "fid"), k
+
+
+def test_scene_orderings(demo):
+    d, _ = demo
+    r = rows(d / "demo_scene.json")
+    gt, through = r["ground truth"], r["paths through obstacles"]
+    assert mean(gt, "collision_scene_frames") < 0.01
+    assert mean(through, "collision_scene") > mean(gt, "collision_scene")
+    assert mean(through, "collision_scene_frames") > mean(gt, "collision_scene_frames") + 0.15
+    assert mean(gt, "fid") < mean(r["random motion (train)"], "fid")

@@ -1,0 +1,198 @@
+"""The C++ UniHM sampler (unihm_eval.Sampler) against its PyTorch twin (model/reference/unihm.py).
+
+Random-weight checkpoints written by the twin; both sides read the same file and use the same counter-based
+noise. Greedy decoding: identical tokens; trajectories and body pose within 1e-4; joints (C++ FK) against the
+reference SMPL FK in tests/reference/humanml3d.py on the twin's parameters within 1e-4. Small config with and
+without object / scene / waypoints / guidance; one short sample at paper size.
+"""
+import math
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import unihm_eval as ue  # noqa: E402
+from model.reference import unihm as twin  # noqa: E402
+from reference.humanml3d import smpl_fk  # noqa: E402
+
+TOL = 1e-4
+REST = (np.random.default_rng(7).normal(0, 0.02, (22, 3)) + np.linspace(-0.3, 1.4, 22)[:, None] * [0, 1, 0]).astype(
+    np.float32)
+
+SMALL = {
+    "vae": {"width": 16, "multipliers": (1, 2, 4), "res_blocks": 1, "attention_heads": 2, "code_dim": 6},
+    "text": {"encoder": "builtin", "width": 32, "layers": 1, "heads": 2, "ffn": 64, "max_words": 16, "out_dim": 24},
+    "backbone": {"layers": 2, "heads": 4, "width": 32, "ffn": 64, "max_len": 48},
+    "denoiser": {"blocks": 2, "width": 40, "dof": 6, "time_dim": 16},
+    "sampler": {"fps": 30, "max_frames": 200, "guidance_scale": 2.5, "rest_joints": REST.ravel().tolist()},
+}
+HOI = dict(SMALL, denoiser=dict(SMALL["denoiser"], dof=12),
+           object={"num_points": 128, "sa1.npoint": 32, "sa1.radius": 0.3, "sa1.nsample": 8, "sa1.mlp": (8, 16),
+                   "sa2.npoint": 8, "sa2.radius": 0.6, "sa2.nsample": 8, "sa2.mlp": (16, 16), "sa3.mlp": (32,),
+                   "dim": 20},
+           scene={"layers": 1, "heads": 2, "width": 24, "ffn": 48, "latent": 12, "pool": 2, "patch": 4})
+
+
+def write(cfg, path, seed):
+    model = twin.UniHM.from_config(cfg, seed=seed)
+    model.export(str(path))
+    return twin.UniHM.from_file(str(path))  # the twin as it reads the file, like the C++
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sampler") / "small.safetensors"
+    return write(SMALL, path, 3), ue.Sampler(str(path))
+
+
+@pytest.fixture(scope="module")
+def hoi(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sampler") / "hoi.safetensors"
+    return write(HOI, path, 4), ue.Sampler(str(path))
+
+
+def compare(ref, got, dof):
+    np.testing.assert_array_equal(got["tokens"], ref["tokens"])
+    for key in ("waypoints", "trajectory", "body_pose"):
+        err = np.abs(got[key] - ref[key]).max()
+        assert err < TOL, f"{key}: max |C++ - twin| = {err}"
+    traj = ref["trajectory"]
+    joints = smpl_fk(traj[:, 3:6], ref["body_pose"], traj[:, 0:3], REST)
+    err = np.abs(got["joints"] - joints).max()
+    assert err < TOL, f"joints: max |C++ - reference FK| = {err}"
+    np.testing.assert_array_equal(got["root_trans"], got["trajectory"][:, :3])
+    np.testing.assert_array_equal(got["root_orient"], got["trajectory"][:, 3:6])
+    if dof == 12:
+        np.testing.assert_array_equal(got["object_trans"], got["trajectory"][:, 6:9])
+    # non-trivial outputs
+    assert np.std(ref["trajectory"]) > 1e-2 and np.std(ref["body_pose"]) > 1e-2
+    assert len(set(ref["tokens"].tolist())) > 1
+
+
+def test_noise_stream_matches_numpy_twin():
+    for seed, sample, purpose, index, n in ((0, 0, 1, 0, 48), (123456789, 3, 1, 17, 97), (2 ** 63 + 5, 2, 2, 4, 5)):
+        key = twin.stream_key(seed, sample, purpose, index)
+        np.testing.assert_array_equal(ue.sampler_noise(seed, sample, purpose, index, n), twin.stream_gaussian(key, n))
+    z = ue.sampler_noise(1, 0, 1, 0, 20000)
+    assert abs(z.mean()) < 0.03 and abs(z.std() - 1) < 0.03
+
+
+def test_ddim_twin_matches_published_schedule():
+    # Published: diffusers DDIMScheduler(beta_schedule="scaled_linear", steps_offset=1, set_alpha_to_one=True).
+    s = twin.DdimSchedule()
+    assert s.timesteps.tolist() == list(range(951, 0, -50))
+    assert s.alphas_cumprod[-1] == pytest.approx(0.0046601, abs=1e-6)
+    assert s.x0_coef[-1] == 1 and s.xt_coef[-1] == 0
+
+
+@pytest.mark.parametrize("frames,guidance", [(70, None), (45, 1.0), (96, 4.0)])
+def test_small_greedy_matches_twin(small, frames, guidance):
+    model, sampler = small
+    ref = model.sample("a person walks forward and turns left", frames=frames, seed=11, guidance=guidance)
+    got = sampler.sample("a person walks forward and turns left", seed=11, frames=frames, guidance=guidance)
+    compare(ref, got, 6)
+    assert got["trajectory"].shape == (frames, 6) and got["joints"].shape == (frames, 22, 3)
+    assert got["tokens"].shape == (math.ceil(frames / 8),)
+
+
+def test_batch_of_texts_keys_noise_by_index(small):
+    model, sampler = small
+    texts = ["a person jumps", "a person sits down", "a person jumps"]
+    got = sampler.sample(texts, seed=2, frames=40)
+    assert got["trajectory"].shape == (3, 40, 6)
+    for i, text in enumerate(texts):
+        ref = model.sample(text, frames=40, seed=2, sample_index=i)
+        compare(ref, {k: (v[i] if isinstance(v, np.ndarray) else v) for k, v in got.items()}, 6)
+    assert not np.array_equal(got["trajectory"][0], got["trajectory"][2])  # same text, other noise
+
+
+def test_guided_waypoints_are_honoured(small):
+    model, sampler = small
+    frames = 80
+    w = math.ceil(frames / 30)
+    way = np.random.default_rng(0).normal(0, 0.5, (w, 6)).astype(np.float32)
+    ref = model.sample("a person waves", frames=frames, seed=3, waypoints=way)
+    got = sampler.sample("a person waves", seed=3, frames=frames, waypoints=way)
+    np.testing.assert_array_equal(got["waypoints"], way)
+    compare(ref, got, 6)
+    free = sampler.sample("a person waves", seed=3, frames=frames)
+    assert np.abs(free["waypoints"] - way).max() > 0.1  # the guidance changed something
+    with pytest.raises(ValueError, match="waypoints must be"):
+        sampler.sample("a person waves", seed=3, frames=frames, waypoints=way[:-1])
+
+
+def test_seeded_top_k_matches_twin(small):
+    model, sampler = small
+    ref = model.sample("a person runs", frames=64, seed=9, greedy=False, top_k=5, temperature=0.8)
+    got = sampler.sample("a person runs", seed=9, frames=64, greedy=False, top_k=5, temperature=0.8)
+    compare(ref, got, 6)
+    greedy = sampler.sample("a person runs", seed=9, frames=64)
+    assert not np.array_equal(greedy["tokens"], got["tokens"])
+
+
+def test_object_scene_and_waypoints_match_twin(hoi):
+    model, sampler = hoi
+    rng = np.random.default_rng(5)
+    points = rng.normal(0, 0.2, (128, 3)).astype(np.float32)
+    grid = rng.random((16, 8, 12)) < 0.3
+    frames = 66
+    way = rng.normal(0, 0.5, (math.ceil(frames / 30), 12)).astype(np.float32)
+    for kwargs in ({}, {"object_points": points}, {"scene": grid}, {"object_points": points, "scene": grid},
+                   {"object_points": points, "scene": grid, "waypoints": way}):
+        ref = model.sample("a person picks up the box", frames=frames, seed=1, **kwargs)
+        got = sampler.sample("a person picks up the box", seed=1, frames=frames, **kwargs)
+        compare(ref, got, 12)
+        assert got["object_rot"].shape == (frames, 3)
+    plain = sampler.sample("a person picks up the box", seed=1, frames=frames)
+    both = sampler.sample("a person picks up the box", seed=1, frames=frames, object_points=points, scene=grid)
+    assert np.abs(plain["trajectory"] - both["trajectory"]).max() > 1e-3  # the conditions are read
+
+
+def test_missing_components_are_refused(small):
+    _, sampler = small
+    with pytest.raises(ValueError, match="no object encoder"):
+        sampler.sample("a person", frames=16, object_points=np.zeros((64, 3), np.float32))
+    with pytest.raises(ValueError, match="frames"):
+        sampler.sample("a person", frames=201)
+    assert sampler.config["dof"] == 6 and sampler.config["text_encoder"] == "builtin"
+    assert not sampler.config["has_object"]
+
+
+def test_teacher_forcing_reproduces_the_sampled_sequence(small):
+    """The training forward on a sampled sequence gives the sampler's logits (guidance 1: cond row only)."""
+    model, _ = small
+    frames = 48
+    out = model.sample("a person jumps", frames=frames, seed=4, guidance=1.0)
+    norm = lambda a: (torch.as_tensor(a) - model.denoiser.traj_mean) / model.denoiser.traj_std
+    k = len(out["tokens"])
+    traj = np.concatenate([out["trajectory"], np.repeat(out["trajectory"][-1:], 8 * k - frames, 0)])
+    chunks = norm(traj).reshape(1, k, 8, 6)
+    with torch.no_grad():
+        feat = model.encode_text("a person jumps")
+        logits, cme_w, cme_m = model.teacher_forcing(feat, norm(out["waypoints"])[None], torch.as_tensor(out["tokens"])[None],
+                                                     chunks)
+    np.testing.assert_array_equal(logits[0].argmax(-1).numpy(), out["tokens"])
+    assert cme_w.shape == (1, 2, 32) and cme_m.shape == (1, k, 32)
+    x0 = torch.zeros(3, 48)
+    noisy = model.q_sample(x0 + 1, torch.tensor([1, 500, 999]), x0)
+    ab = model.schedule.alphas_cumprod[[1, 500, 999]]
+    np.testing.assert_allclose(noisy[:, 0].numpy(), np.sqrt(ab), rtol=1e-6)
+
+
+def test_paper_size_one_short_sample(tmp_path):
+    cfg = {"vae": {}, "text": SMALL["text"], "backbone": {}, "denoiser": {},
+           "sampler": {"rest_joints": REST.ravel().tolist()}}
+    path = tmp_path / "paper.safetensors"
+    model = write(cfg, path, 8)
+    sampler = ue.Sampler(str(path))
+    c = sampler.config
+    assert (c["codes"], c["backbone_layers"], c["backbone_width"], c["ddim_steps"]) == (8192, 9, 512, 20)
+    torch.set_num_threads(2)
+    ref = model.sample("a person walks forward", frames=40, seed=6)
+    got = sampler.sample("a person walks forward", seed=6, frames=40)
+    compare(ref, got, 6)

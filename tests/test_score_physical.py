@@ -1,0 +1,108 @@
+"""`unihm-eval score` on sets that name objects or scenes: the physical metrics are computed for the
+ground truth and every model, the same way, and the results JSON carries them with direction, unit and
+per-replication values; bad physical inputs are exit 2 with the name and folder, and nothing is written."""
+import json
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+
+def run(cli, *args):
+    return subprocess.run([cli, *args], capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def sets(cli, tmp_path_factory):
+    d = tmp_path_factory.mktemp("physical_sets")
+    r = run(cli, "demo", "--export-only", "--export", str(d), "--train", "40", "--test", "40", "--hoi-train", "30",
+            "--hoi-test", "40", "--scene-train", "24", "--scene-test", "24")
+    assert r.returncode == 0, r.stderr
+    return d
+
+
+def score(cli, gt, gens, out, *extra):
+    args = ["score", "--gt", str(gt), "--features", "kinetic", "--replications", "3", "--quiet", "--out", str(out)]
+    for g in gens:
+        args += ["--gen", str(g)]
+    return run(cli, *args, *extra)
+
+
+def metrics_of(results):
+    return {row["model"]: row["metrics"] for row in results["rows"]}
+
+
+def test_hoi_sets_get_physical_metrics(cli, sets, tmp_path):
+    out = tmp_path / "hoi.json"
+    r = score(cli, sets / "hoi/test.npz", [sets / "hoi/object_left_behind.npz", sets / "hoi/object_into_body.npz"], out)
+    assert r.returncode == 0, r.stderr
+    rows = metrics_of(json.loads(out.read_text()))
+    gt, behind, into = rows["ground truth"], rows["object_left_behind"], rows["object_into_body"]
+    for name, direction, unit in [("collision_object", "lower", "fraction"), ("contact_ratio", "higher", "fraction"),
+                                  ("penetration", "lower", "m"), ("penetration_hand", "lower", "m"),
+                                  ("contact_chois", "closer_to_gt", "fraction"), ("foot_sliding", "lower", "mm/frame")]:
+        for row in (gt, behind, into):
+            assert row[name]["direction"] == direction and row[name]["unit"] == unit
+            assert len(row[name]["values"]) == 3
+            assert row[name]["mean"] == pytest.approx(np.mean(row[name]["values"]))
+    assert "collision_scene" not in gt
+    assert gt["contact_ratio"]["mean"] > 0.97
+    assert gt["penetration"]["mean"] < 2e-4
+    assert behind["contact_ratio"]["mean"] < gt["contact_ratio"]["mean"] - 0.2
+    assert into["penetration"]["mean"] > 10 * gt["penetration"]["mean"] + 2e-4
+    assert into["collision_object"]["mean"] > gt["collision_object"]["mean"] + 0.3
+    # Same motions, same seed -> the ground-truth row's bootstrap is reproducible bit for bit.
+    out2 = tmp_path / "again.json"
+    assert score(cli, sets / "hoi/test.npz", [sets / "hoi/object_left_behind.npz"], out2).returncode == 0
+    assert metrics_of(json.loads(out2.read_text()))["ground truth"]["penetration"] == gt["penetration"]
+
+
+def test_scene_sets_get_scene_collision(cli, sets, tmp_path):
+    out = tmp_path / "scene.json"
+    r = score(cli, sets / "scene/test.npz", [sets / "scene/through_obstacles.npz"], out)
+    assert r.returncode == 0, r.stderr
+    rows = metrics_of(json.loads(out.read_text()))
+    gt, through = rows["ground truth"], rows["through_obstacles"]
+    assert gt["collision_scene"]["direction"] == "lower"
+    assert through["collision_scene"]["mean"] > gt["collision_scene"]["mean"]
+    assert through["collision_scene_frames"]["mean"] > gt["collision_scene_frames"]["mean"] + 0.1
+    assert "contact_ratio" not in gt
+
+
+def test_no_physical_flag(cli, sets, tmp_path):
+    out = tmp_path / "plain.json"
+    assert score(cli, sets / "hoi/test.npz", [sets / "hoi/noise_1cm.npz"], out, "--no-physical").returncode == 0
+    assert "contact_ratio" not in metrics_of(json.loads(out.read_text()))["ground truth"]
+
+
+def test_missing_mesh_folder_is_exit_2(cli, sets, tmp_path):
+    out = tmp_path / "none.json"
+    missing = tmp_path / "no_such_objects"
+    r = score(cli, sets / "hoi/test.npz", [sets / "hoi/noise_1cm.npz"], out, "--objects", str(missing))
+    assert r.returncode == 2
+    assert "no_such_objects" in r.stderr and "box_" in r.stderr + r.stdout
+    assert not out.exists()
+
+
+def test_unknown_object_name_is_exit_2(cli, sets, tmp_path):
+    d = tmp_path / "renamed"
+    shutil.copytree(sets / "hoi/objects", d / "objects")
+    arrays = dict(np.load(sets / "hoi/test.npz"))
+    names = arrays["object_name"].copy()
+    names[3] = "teapot"
+    arrays["object_name"] = names
+    np.savez(d / "test.npz", **arrays)
+    out = tmp_path / "none.json"
+    r = score(cli, d / "test.npz", [sets / "hoi/noise_1cm.npz"], out)
+    assert r.returncode == 2
+    assert "teapot" in r.stderr and "objects" in r.stderr
+    assert not out.exists()
+
+
+def test_help_teaches_physical_flags(cli):
+    r = run(cli, "score", "--help")
+    for flag in ("--objects", "--scenes", "--body-model", "--contact-threshold", "--chois-rotation", "--sdf-grid",
+                 "--scene-out-of-bounds", "--no-physical"):
+        assert flag in r.stdout

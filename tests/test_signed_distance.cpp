@@ -1,0 +1,297 @@
+// Exact (signed) distance on Embree (metrics/signed_distance.hpp) against analytic answers.
+#include <catch2/catch.hpp>
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <random>
+
+#include "metrics/mesh_primitives.hpp"
+#include "metrics/signed_distance.hpp"
+
+using unihm::InsideTest;
+using unihm::Points3f;
+using unihm::SignedDistanceField;
+using unihm::SignedDistanceOptions;
+using unihm::TriangleMesh;
+
+namespace {
+
+const Eigen::Vector3f kHalf(0.5f, 0.3f, 0.2f);  // the test box's half sizes
+const Eigen::Vector3f kCentre(0.1f, -0.2f, 0.05f);
+
+// Exact signed distance to the axis-aligned box (negative inside), in double.
+double box_sdf(const Eigen::Vector3f& p) {
+  const Eigen::Vector3d q = ((p - kCentre).cast<double>().cwiseAbs() - kHalf.cast<double>());
+  return q.cwiseMax(0.0).norm() + std::min(q.maxCoeff(), 0.0);
+}
+
+Points3f uniform_points(int n, float lo, float hi, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<float> u(lo, hi);
+  Points3f p(n, 3);
+  for (int i = 0; i < n; ++i) p.row(i) << u(gen), u(gen), u(gen);
+  return p;
+}
+
+Eigen::VectorXf signed_distance(const SignedDistanceField& f, const Points3f& p, SignedDistanceOptions o = {}) {
+  Eigen::VectorXf out(p.rows());
+  f.signed_distance(p, out, o);
+  return out;
+}
+
+SignedDistanceField test_box() { return SignedDistanceField(unihm::box_mesh(2 * kHalf, kCentre)); }
+
+std::string error_of(const std::function<void()>& call) {
+  try {
+    call();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+}  // namespace
+
+TEST_CASE("box: signed distance equals the analytic box SDF to 1e-6 m", "[sdf]") {
+  const SignedDistanceField box = test_box();
+  REQUIRE(box.is_closed());
+  const Points3f p = uniform_points(20000, -1.0f, 1.0f, 7);
+  const Eigen::VectorXf sd = signed_distance(box, p);
+  Eigen::VectorXf d(p.rows());
+  box.distance(p, d);
+  double worst = 0;
+  int inside = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const double ref = box_sdf(p.row(i).transpose());
+    worst = std::max(worst, std::abs(sd[i] - ref));
+    inside += ref < 0;
+    REQUIRE(d[i] == std::abs(sd[i]));  // same closest point, same float
+  }
+  CHECK(worst < 1e-6);
+  CHECK(inside > 400);  // the box is 0.24 m^3 of the 8 m^3 cube: ~600 points inside
+}
+
+TEST_CASE("box: rays aimed exactly at vertices, edges and face diagonals are still signed right", "[sdf]") {
+  const SignedDistanceField box = test_box();
+  const TriangleMesh& mesh = box.mesh();
+  std::vector<Eigen::Vector3f> targets;
+  for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) targets.push_back(mesh.vertices.row(v).transpose());
+  for (Eigen::Index f = 0; f < mesh.faces.rows(); ++f)  // every edge midpoint (box sides' diagonals included)
+    for (int k = 0; k < 3; ++k)
+      targets.push_back(0.5f * (mesh.vertices.row(mesh.faces(f, k)) + mesh.vertices.row(mesh.faces(f, (k + 1) % 3))).transpose());
+  for (int rays : {1, 3, 5}) {
+    const auto dirs = unihm::parity_ray_directions(rays);
+    std::vector<Eigen::Vector3f> pts;
+    for (const auto& t : targets)
+      for (const auto& d : dirs)
+        for (float s : {0.01f, 0.02f, 0.05f, 0.1f, 0.15f, 0.25f, -0.02f, -0.1f, -0.7f}) {
+          // s > 0: the point sits behind the target, so the ray from it runs through the target.
+          // With one ray only points inside are asked: from outside a ray can graze a corner,
+          // which only the vote over several rays resolves.
+          const Eigen::Vector3f p = t - s * d.cast<float>();
+          if (rays == 1 && (s < 0 || box_sdf(p) > -1e-4)) continue;
+          pts.push_back(p);
+        }
+    Points3f p(static_cast<Eigen::Index>(pts.size()), 3);
+    for (std::size_t i = 0; i < pts.size(); ++i) p.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
+    SignedDistanceOptions o;
+    o.parity_rays = rays;
+    const Eigen::VectorXf sd = signed_distance(box, p, o);
+    int wrong = 0, checked = 0;
+    for (Eigen::Index i = 0; i < p.rows(); ++i) {
+      const double ref = box_sdf(p.row(i).transpose());
+      if (std::abs(ref) < 1e-4) continue;  // on the surface: no sign to get right
+      ++checked;
+      wrong += (sd[i] < 0) != (ref < 0);
+      CHECK(std::abs(sd[i] - ref) < 1e-6);
+    }
+    INFO("parity rays " << rays << ": " << checked << " points");
+    CHECK(checked > (rays == 1 ? 50 : 300));
+    CHECK(wrong == 0);
+  }
+}
+
+TEST_CASE("fine icosphere: distance within the tessellation bound, signs exact", "[sdf]") {
+  const float radius = 0.5f;
+  const SignedDistanceField sphere(unihm::icosphere_mesh(radius, 5));
+  // The polyhedron lies between the balls of radius r_min (nearest face plane) and R, so
+  // |sd - (|p| - R)| <= R - r_min for every point.
+  double r_min = radius;
+  const auto& m = sphere.mesh();
+  for (Eigen::Index f = 0; f < m.faces.rows(); ++f) {
+    const Eigen::Vector3d a = m.vertices.row(m.faces(f, 0)).cast<double>().transpose();
+    const Eigen::Vector3d b = m.vertices.row(m.faces(f, 1)).cast<double>().transpose();
+    const Eigen::Vector3d c = m.vertices.row(m.faces(f, 2)).cast<double>().transpose();
+    r_min = std::min(r_min, std::abs((b - a).cross(c - a).normalized().dot(a)));
+  }
+  const double tol = radius - r_min + 1e-6;
+  INFO("tessellation bound " << tol);
+  CHECK(tol < 5e-4);
+  const Points3f p = uniform_points(20000, -1.0f, 1.0f, 11);
+  const Eigen::VectorXf sd = signed_distance(sphere, p);
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const double ref = p.row(i).cast<double>().norm() - radius;
+    REQUIRE(std::abs(sd[i] - ref) <= tol);
+    if (std::abs(ref) > 2 * tol) REQUIRE((sd[i] < 0) == (ref < 0));
+  }
+}
+
+TEST_CASE("torus: signs in the tube and the hole, distances within tessellation error", "[sdf]") {
+  const double R = 0.3, r = 0.1;
+  const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 256, 64));
+  const Points3f p = uniform_points(20000, -0.5f, 0.5f, 3);
+  const Eigen::VectorXf sd = signed_distance(torus, p);
+  // Sagitta of the tube's 64-gon plus that of the 256-gon ring: the polyhedron's deviation.
+  const double tol = r * (1 - std::cos(M_PI / 64)) + (R + r) * (1 - std::cos(M_PI / 256)) + 1e-6;
+  int inside = 0, in_hole = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const Eigen::Vector3d q = p.row(i).cast<double>().transpose();
+    const double ref = std::hypot(std::hypot(q.x(), q.z()) - R, q.y()) - r;
+    REQUIRE(std::abs(sd[i] - ref) <= tol);
+    if (std::abs(ref) > 2 * tol) REQUIRE((sd[i] < 0) == (ref < 0));
+    inside += ref < -2 * tol;
+    in_hole += std::hypot(q.x(), q.z()) < R - r - 0.01 && std::abs(q.y()) < 0.05;
+  }
+  CHECK(inside > 500);
+  CHECK(in_hole > 100);  // the hole is outside: covered by the sign check above
+}
+
+TEST_CASE("a cap reports +-max_distance beyond it and the exact value below it", "[sdf]") {
+  const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 96, 32));
+  const Points3f p = uniform_points(5000, -0.6f, 0.6f, 5);
+  const Eigen::VectorXf full = signed_distance(torus, p);
+  SignedDistanceOptions capped;
+  capped.max_distance = 0.05f;
+  const Eigen::VectorXf c = signed_distance(torus, p, capped);
+  Eigen::VectorXf d(p.rows());
+  torus.distance(p, d, 0.05f);
+  int beyond = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    if (std::abs(full[i]) >= 0.05f) {
+      ++beyond;
+      REQUIRE(c[i] == std::copysign(0.05f, full[i]));
+      REQUIRE(d[i] == 0.05f);
+    } else {
+      REQUIRE(c[i] == full[i]);
+      REQUIRE(d[i] == std::abs(full[i]));
+    }
+  }
+  CHECK(beyond > 1000);
+  CHECK(beyond < 4900);
+}
+
+TEST_CASE("open meshes: parity refused with the reason, winding numbers sign them", "[sdf]") {
+  TriangleMesh open = unihm::box_mesh(2 * kHalf, kCentre);
+  open.faces = open.faces.topRows(10).eval();  // drop the +z side (the last two triangles)
+  const SignedDistanceField field(open);
+  CHECK_FALSE(field.is_closed());
+  CHECK(field.topology().boundary_edges == 4);
+  const Points3f p = uniform_points(2000, -1.0f, 1.0f, 9);
+  Eigen::VectorXf out(p.rows());
+  const std::string msg = error_of([&] { field.signed_distance(p, out); });
+  CHECK_THAT(msg, Catch::Contains("mesh is open") && Catch::Contains("4 boundary edges") && Catch::Contains("winding"));
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> in(p.rows());
+  CHECK_THROWS_AS(field.inside(p, in), unihm::MeshError);
+  field.distance(p, out);  // unsigned distance needs no sign: fine on open meshes
+
+  SignedDistanceOptions w;
+  w.inside_test = InsideTest::WindingNumber;
+  field.signed_distance(p, out, w);
+  int checked = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const double ref = box_sdf(p.row(i).transpose());
+    // Deep inside the box the missing lid subtends < 1/2 of the sphere; far outside ~0.
+    const Eigen::Vector3f q = p.row(i).transpose() - kCentre;
+    if (ref < -0.05 && q.z() < 0.0f) {
+      REQUIRE(out[i] < 0);
+      ++checked;
+    }
+    if (ref > 0.3) {
+      REQUIRE(out[i] > 0);
+      ++checked;
+    }
+  }
+  CHECK(checked > 1000);
+}
+
+TEST_CASE("winding numbers agree with ray parity on closed meshes; orientation does not matter", "[sdf]") {
+  TriangleMesh mesh = unihm::torus_mesh(0.3f, 0.1f, 64, 24);
+  const Points3f p = uniform_points(3000, -0.5f, 0.5f, 13);
+  for (bool flip : {false, true}) {
+    if (flip) mesh.faces.col(1).swap(mesh.faces.col(2));  // every face inward: still closed
+    const SignedDistanceField field(mesh);
+    REQUIRE(field.is_closed());
+    SignedDistanceOptions w;
+    w.inside_test = InsideTest::WindingNumber;
+    const Eigen::VectorXf a = signed_distance(field, p), b = signed_distance(field, p, w);
+    Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> in(p.rows());
+    field.inside(p, in);
+    for (Eigen::Index i = 0; i < p.rows(); ++i) {
+      if (std::abs(a[i]) > 1e-4) REQUIRE(a[i] == b[i]);
+      REQUIRE(static_cast<bool>(in[i]) == (a[i] < 0));
+    }
+  }
+}
+
+TEST_CASE("disjoint parts merged: inside either part is inside", "[sdf]") {
+  const SignedDistanceField two(unihm::merge_meshes({unihm::box_mesh(Eigen::Vector3f::Constant(0.4f)),
+                                                      unihm::icosphere_mesh(0.2f, 3, Eigen::Vector3f(1, 0, 0))}));
+  Points3f p(4, 3);
+  p << 0, 0, 0, 1, 0, 0, 0.5f, 0, 0, 1, 0.19f, 0;
+  const Eigen::VectorXf sd = signed_distance(two, p);
+  CHECK(sd[0] == Approx(-0.2f).margin(1e-6));
+  CHECK(sd[1] < -0.19f);
+  CHECK(sd[2] == Approx(0.3f).margin(1e-6));
+  CHECK(sd[3] < 0);
+}
+
+TEST_CASE("signed distance is bitwise identical on 1 and 2 threads", "[sdf]") {
+  const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 128, 48));
+  const Points3f p = uniform_points(30000, -0.5f, 0.5f, 17);
+  const int saved = omp_get_max_threads();
+  Eigen::VectorXf s[2], d[2], c[2], w[2];
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> in[2];
+  SignedDistanceOptions cap, wind;
+  cap.max_distance = 0.05f;
+  wind.inside_test = InsideTest::WindingNumber;
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    s[t] = signed_distance(torus, p);
+    c[t] = signed_distance(torus, p, cap);
+    w[t] = signed_distance(torus, p.topRows(2000), wind);
+    d[t].resize(p.rows());
+    torus.distance(p, d[t]);
+    in[t].resize(p.rows());
+    torus.inside(p, in[t]);
+  }
+  omp_set_num_threads(saved);
+  CHECK(std::memcmp(s[0].data(), s[1].data(), sizeof(float) * s[0].size()) == 0);
+  CHECK(std::memcmp(c[0].data(), c[1].data(), sizeof(float) * c[0].size()) == 0);
+  CHECK(std::memcmp(w[0].data(), w[1].data(), sizeof(float) * w[0].size()) == 0);
+  CHECK(std::memcmp(d[0].data(), d[1].data(), sizeof(float) * d[0].size()) == 0);
+  CHECK(in[0] == in[1]);
+}
+
+TEST_CASE("bad queries are refused with the reason", "[sdf]") {
+  const SignedDistanceField box = test_box();
+  Points3f p = uniform_points(10, -1, 1, 1);
+  p(6, 2) = std::numeric_limits<float>::infinity();
+  Eigen::VectorXf out(p.rows());
+  CHECK_THAT(error_of([&] { box.signed_distance(p, out); }), Catch::Contains("query point 6 is not finite"));
+  p(6, 2) = 0;
+  SignedDistanceOptions even;
+  even.parity_rays = 2;
+  CHECK_THAT(error_of([&] { box.signed_distance(p, out, even); }), Catch::Contains("parity_rays must be odd"));
+  SignedDistanceOptions zero;
+  zero.max_distance = 0;
+  CHECK_THAT(error_of([&] { box.signed_distance(p, out, zero); }), Catch::Contains("max_distance must be > 0"));
+  Eigen::VectorXf short_out(3);
+  CHECK_THAT(error_of([&] { box.distance(p, short_out); }), Catch::Contains("3 entries for 10 points"));
+  TriangleMesh bad = unihm::box_mesh(Eigen::Vector3f::Constant(1));
+  bad.faces(0, 0) = 99;
+  CHECK_THROWS_AS(SignedDistanceField(bad), unihm::MeshError);
+}

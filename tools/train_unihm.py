@@ -1,0 +1,527 @@
+#!/usr/bin/env python3
+"""Train a small UniHM configuration on the embedded synthetic benchmark (text-to-motion) and write it
+as the safetensors file `unihm-eval sample` and unihm_eval.Sampler load.
+
+    /usr/bin/python3 tools/train_unihm.py --build-dir build \
+        --out model/weights/unihm_synthetic.safetensors
+
+Reproducible: one --seed drives initialisation, data order, crops, noise and text dropout (torch on CPU,
+fixed thread count). Only the TRAIN split of the benchmark (--benchmark-seed, the demo's generator seed)
+is used for training and for every normalisation statistic; the test split (disjoint generator seeds) is
+only used at the end, for the record (VAE joint error, token accuracy).
+
+About 9-11 minutes on one core of the shared 2-core development machine (--threads 1; two threads ran
+several times slower there). Two phases (PROTOCOL.md 6, unihm_spec.md):
+  1. LFQ-VAE on body_pose (T, 63): L2 reconstruction (radians) + LFQ commitment + entropy terms, on
+     random crops whose length (a multiple of 8 frames) varies per batch, so the attention layer sees
+     short and full-length token sequences.
+  2. VAE frozen: the tokens of every training motion; then the builtin text encoder, the backbone and the
+     denoiser by teacher forcing over [text] [waypoint steps] [motion steps]: next-token cross-entropy and
+     x0 MSE of every noised trajectory chunk (one random timestep per chunk, q(x_t | x0) from the DDIM
+     schedule), the text token replaced by the learned null text with probability --text-dropout (CFG).
+The token head is trained over the codes that occur in the training tokens (ActiveHead); the others get
+bias -1e4 in the file, so sampling never picks a code the model never saw.
+Networks are the PyTorch twins in model/reference/ (their state-dict names are the C++ tensor names).
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--build-dir", default="build")
+    p.add_argument("--out", default=str(ROOT / "model/weights/unihm_synthetic.safetensors"))
+    p.add_argument("--train-motions", type=int, default=2048)
+    p.add_argument("--test-motions", type=int, default=256, help="held out, for the record only")
+    p.add_argument("--benchmark-seed", type=int, default=2024, help="the demo's generator seed")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads (reproducible for a fixed count; on the shared 2-core machine the "
+                        "weights were trained on, 2 threads ran several times slower than 1)")
+    p.add_argument("--fp32", action="store_true", help="store every tensor as float32 (default: matrices float16)")
+    # phase 1: LFQ-VAE
+    p.add_argument("--vae-width", type=int, default=32)
+    p.add_argument("--vae-multipliers", default="1,2,4")
+    p.add_argument("--vae-res-blocks", type=int, default=2)
+    p.add_argument("--vae-heads", type=int, default=4)
+    p.add_argument("--code-dim", type=int, default=13)
+    p.add_argument("--vae-epochs", type=int, default=14, help="passes of one 80-frame crop per training motion")
+    p.add_argument("--vae-batch-frames", type=int, default=2048, help="frames per batch (crops x length)")
+    p.add_argument("--vae-lr", type=float, default=2e-3)
+    p.add_argument("--commit-weight", type=float, default=0.25)
+    p.add_argument("--entropy-weight", type=float, default=0.1)
+    p.add_argument("--entropy-temperature", type=float, default=1.0,
+                   help="of the LFQ code distribution; soft enough that the codebook term has gradients")
+    # phase 2: text encoder, backbone, denoiser
+    p.add_argument("--text-dim", type=int, default=128)
+    p.add_argument("--text-layers", type=int, default=2)
+    p.add_argument("--layers", type=int, default=4)
+    p.add_argument("--heads", type=int, default=4)
+    p.add_argument("--width", type=int, default=128)
+    p.add_argument("--ffn", type=int, default=512)
+    p.add_argument("--denoiser-blocks", type=int, default=3)
+    p.add_argument("--denoiser-width", type=int, default=128)
+    p.add_argument("--epochs", type=int, default=18)
+    p.add_argument("--batch-size", type=int, default=32)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--noise-draws", type=int, default=4, help="noised copies of every chunk per step")
+    p.add_argument("--x0-weight", type=float, default=2.0,
+                   help="x0 MSE weight against the token cross-entropy (the trajectory is the harder part)")
+    p.add_argument("--input-noise", type=float, default=0.0,
+                   help="std of the noise on the backbone's trajectory inputs in training (normalised units)")
+    p.add_argument("--text-dropout", type=float, default=0.1)
+    p.add_argument("--guidance", type=float, default=2.5, help="stored as sampler.guidance_scale")
+    return p.parse_args()
+
+
+# ------------------------------------------------------------------------------------------- speed
+
+class OneDnnLinear:
+    """Routes torch.nn.functional.linear (nn.Linear, nn.MultiheadAttention's projections) through a
+    1x1 convolution while training: the same function, but the Debian torch build links the reference
+    (netlib) BLAS, while convolutions with a batch of >= 16 run on oneDNN, ~10x faster here. The rows
+    are padded to a multiple of 16 and laid out as a batch of 16 sequences."""
+
+    def __init__(self, torch, F):
+        self.torch, self.F, self.saved = torch, F, None
+
+    def linear(self, x, weight, bias=None):
+        F = self.F
+        shape = x.shape
+        n = x.numel() // shape[-1]
+        rows = x.reshape(n, shape[-1])
+        m = -(-n // 16)
+        rows = F.pad(rows, (0, 0, 0, 16 * m - n))
+        y = F.conv1d(rows.reshape(16, m, shape[-1]).transpose(1, 2), weight[:, :, None], bias)
+        return y.transpose(1, 2).reshape(16 * m, weight.shape[0])[:n].reshape(*shape[:-1], weight.shape[0])
+
+    def __enter__(self):
+        self.saved = self.F.linear
+        self.F.linear = self.linear
+        return self
+
+    def __exit__(self, *exc):
+        self.F.linear = self.saved
+
+
+# ------------------------------------------------------------------------------------------- data
+
+class Data:
+    """The benchmark's SMPL sets as per-motion arrays (float32), lengths and captions."""
+
+    def __init__(self, u, np, args):
+        b = u.make_synthetic_smpl_set(train_motions=args.train_motions, test_motions=args.test_motions,
+                                      seed=args.benchmark_seed)
+        self.fps = int(round(float(b["train"]["fps"])))
+        self.rest = np.asarray(b["rest_joints"], np.float32)
+        self.train, self.test = self._split(np, b["train"], b["train_scale"]), self._split(np, b["test"], b["test_scale"])
+        self.max_frames = int(b["train"]["joints"].shape[1])
+
+    @staticmethod
+    def _split(np, s, scale):
+        n = len(s["lengths"])
+        L = [int(x) for x in s["lengths"]]
+        pose = [np.ascontiguousarray(s["body_pose"][i, :L[i]], np.float32) for i in range(n)]
+        traj = [np.ascontiguousarray(np.concatenate([s["root_trans"][i, :L[i]], s["root_orient"][i, :L[i]]], 1),
+                                     np.float32) for i in range(n)]
+        joints = [s["joints"][i, :L[i]] for i in range(n)]
+        return dict(n=n, lengths=L, pose=pose, traj=traj, joints=joints, texts=[list(t) for t in s["texts"]],
+                    scale=np.asarray(scale, np.float64), set=s)
+
+
+def edge_pad(np, x, frames):
+    """x (L, D) -> (frames, D), repeating the last frame (the VAE and the chunks see a held pose)."""
+    if len(x) >= frames:
+        return x[:frames]
+    return np.concatenate([x, np.repeat(x[-1:], frames - len(x), 0)], 0)
+
+
+# ------------------------------------------------------------------------------------------- phase 1
+
+def train_vae(np, torch, lfq, data, args, rng):
+    mult = tuple(int(m) for m in args.vae_multipliers.split(","))
+    vae = lfq.LfqVae(input_dim=63, width=args.vae_width, multipliers=mult, res_blocks=args.vae_res_blocks,
+                     attention_heads=args.vae_heads, code_dim=args.code_dim)
+    frames = np.concatenate(data.train["pose"])
+    vae.mean.copy_(torch.from_numpy(frames.mean(0)))
+    vae.std.copy_(torch.from_numpy(np.maximum(frames.std(0), 1e-2)))  # floor: constant joints (wrists, ...)
+    fpt = vae.frames_per_token
+    crop_lengths = [L for L in (64, 96, 128, 160, 200) if L <= 8 * math.ceil(data.max_frames / 8)]
+    opt = torch.optim.AdamW(vae.parameters(), lr=args.vae_lr, weight_decay=0.0)
+    n = data.train["n"]
+    steps_per_epoch = max(1, n * 80 // args.vae_batch_frames)  # ~ one 80-frame crop per motion and epoch
+    total = steps_per_epoch * args.vae_epochs
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.vae_lr, total_steps=total, pct_start=0.1)
+    t0 = time.time()
+    for epoch in range(args.vae_epochs):
+        sums = np.zeros(5)
+        used = set()
+        for _ in range(steps_per_epoch):
+            L = int(rng.choice(crop_lengths))
+            idx = rng.choice(n, size=max(16, args.vae_batch_frames // L), replace=False)  # >= 16: oneDNN
+            x = np.zeros((len(idx), L, 63), np.float32)
+            mask = np.zeros((len(idx), L, 1), np.float32)
+            for b, i in enumerate(idx):
+                p = data.train["pose"][i]
+                a = int(rng.integers(0, max(len(p) - L, 0) + 1))
+                x[b] = edge_pad(np, p[a:a + L], L)
+                mask[b, :min(L, len(p) - a)] = 1
+            x, mask = torch.from_numpy(x), torch.from_numpy(mask)
+            rec, z, q, ind = vae(x)
+            rec_loss = (((rec - x) ** 2) * mask).sum() / (mask.sum() * 63)
+            commit = lfq.commitment_loss(z)
+            ent, h_sample, h_book = lfq.entropy_loss(z, temperature=args.entropy_temperature)
+            loss = rec_loss + args.commit_weight * commit + args.entropy_weight * ent
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(vae.parameters(), 1.0)
+            opt.step()
+            sched.step()
+            sums += [loss.item(), rec_loss.item(), commit.item(), h_sample.item(), h_book.item()]
+            used.update(ind.flatten().tolist())
+        m = sums / steps_per_epoch
+        print(f"vae epoch {epoch + 1}/{args.vae_epochs} loss {m[0]:.4f} rec_rmse {math.sqrt(m[1]):.4f} rad "
+              f"commit {m[2]:.4f} H_sample {m[3]:.3f} H_codebook {m[4]:.2f} nats codes_used {len(used)} "
+              f"({time.time() - t0:.0f} s)", flush=True)
+    vae.eval()
+    for prm in vae.parameters():
+        prm.requires_grad_(False)
+    return vae, time.time() - t0
+
+
+def vae_roundtrip(np, torch, vae, poses):
+    """Tokens and decoded body pose of each motion (edge-padded to whole tokens, cropped back); motions
+    of the same token count run as one batch (each one's own length: the attention sees no padding)."""
+    fpt = vae.frames_per_token
+    tokens, decoded = [None] * len(poses), [None] * len(poses)
+    groups = {}
+    for i, p in enumerate(poses):
+        groups.setdefault(math.ceil(len(p) / fpt), []).append(i)
+    with torch.no_grad():
+        for K, idx in groups.items():
+            x = torch.from_numpy(np.stack([edge_pad(np, poses[i], K * fpt) for i in idx]))
+            tok = vae.encode(x)
+            dec = vae.decode(tok).numpy()
+            for b, i in enumerate(idx):
+                tokens[i] = tok[b].numpy().astype(np.int64)
+                decoded[i] = dec[b, :len(poses[i])]
+    return tokens, decoded
+
+
+def joint_error_mm(np, u, data, split, decoded):
+    """Mean per-joint position error (mm) of decoded body poses with the true root, each motion on its
+    own rest skeleton (so only the VAE's error is measured)."""
+    errs = []
+    for i, bp in enumerate(decoded):
+        rest = np.asarray(u.synthetic_rest_joints(float(split["scale"][i])), np.float32)
+        tr = split["traj"][i]
+        j = u.smpl_joints_from_axis_angle(np.ascontiguousarray(tr[:, 3:]), np.ascontiguousarray(bp, np.float32),
+                                          np.ascontiguousarray(tr[:, :3]), rest)
+        errs.append(np.linalg.norm(j - split["joints"][i], axis=-1).mean())
+    return 1000.0 * float(np.mean(errs))
+
+
+# ------------------------------------------------------------------------------------------- phase 2
+
+class Sequences:
+    """Per-motion teacher-forcing inputs: tokens (K,), normalised waypoints (W, dof) (the trajectory at
+    frames 0, fps, 2 fps, ... < T) and normalised chunks (K, 8, dof) (edge-padded to whole tokens);
+    grouped by W, the number of waypoint steps, so a batch shares its layout [text][W][K]."""
+
+    def __init__(self, np, split, tokens, mean, std, fps, fpt):
+        self.tokens, self.way, self.chunks = [], [], []
+        for i, tr in enumerate(split["traj"]):
+            n = (tr - mean) / std
+            K = len(tokens[i])
+            self.tokens.append(tokens[i])
+            self.way.append(np.ascontiguousarray(n[::fps]))
+            self.chunks.append(edge_pad(np, n, K * fpt).reshape(K, fpt, -1))
+        self.texts = split["texts"]
+        self.buckets = {}
+        for i, w in enumerate(self.way):
+            self.buckets.setdefault(len(w), []).append(i)
+
+    def batches(self, rng, batch_size):
+        out = []
+        for w in sorted(self.buckets):
+            idx = rng.permutation(self.buckets[w])
+            out += [idx[s:s + batch_size] for s in range(0, len(idx), batch_size)]
+        return [out[j] for j in rng.permutation(len(out))]
+
+    def batch(self, np, torch, idx, captions):
+        """Tensors of one batch (K padded to the longest: token 0, the last chunk repeated; mask)."""
+        K = max(len(self.tokens[i]) for i in idx)
+        tok = np.zeros((len(idx), K), np.int64)
+        mask = np.zeros((len(idx), K), bool)
+        ch = np.zeros((len(idx), K) + self.chunks[idx[0]].shape[1:], np.float32)
+        for b, i in enumerate(idx):
+            k = len(self.tokens[i])
+            tok[b, :k], mask[b, :k] = self.tokens[i], True
+            ch[b, :k], ch[b, k:] = self.chunks[i], self.chunks[i][-1]
+        way = np.stack([self.way[i] for i in idx])
+        return (torch.from_numpy(way), torch.from_numpy(tok), torch.from_numpy(ch), torch.from_numpy(mask), captions)
+
+
+def text_features(model, captions):
+    """Batched, differentiable text features (B, text_dim) from the builtin text twin."""
+    return model.text(captions)
+
+
+def sequence_losses(torch, F, model, seqs, batch, drop, noise_draws, remap, input_noise=0.0):
+    """Token cross-entropy, x0 MSE (normalised units) and token accuracy of one batch. remap: the
+    token head's class of every code (-1: a code the head does not have; never a training target):
+    cross-entropy over the tokens the head has, accuracy over all (an absent code counts as a miss)."""
+    way, tok, ch, mask, captions = batch
+    feat = text_features(model, captions)
+    # the backbone's trajectory inputs get a little noise in training (at sampling they are the
+    # denoiser's own, imperfect chunks); the denoiser's targets stay clean
+    way_in, ch_in = way, ch
+    if input_noise > 0:
+        way_in, ch_in = way + input_noise * torch.randn_like(way), ch + input_noise * torch.randn_like(ch)
+    logits, cme_w, cme_c = model.teacher_forcing(feat, way_in, tok, ch_in, drop_text=drop)
+    target = remap[tok]
+    known = mask & (target >= 0)
+    ce = F.cross_entropy(logits[known], target[known])
+    acc = (logits[mask].argmax(-1) == target[mask]).float().mean()
+    B, W, K, fpt, dof = way.shape[0], way.shape[1], ch.shape[1], ch.shape[2], ch.shape[3]
+    # the chunk a waypoint step stands for: the waypoint held over the token's frames
+    x0 = torch.cat([way[:, :, None, :].expand(B, W, fpt, dof).reshape(B, W, -1), ch.reshape(B, K, -1)], 1)
+    cme = torch.cat([cme_w, cme_c], 1)
+    valid = torch.cat([torch.ones(B, W, dtype=torch.bool), mask], 1)
+    x0, cme = x0[valid].repeat(noise_draws, 1), cme[valid].repeat(noise_draws, 1)
+    t = torch.randint(0, len(model.schedule.alphas_cumprod), (x0.shape[0],))
+    x_t = model.q_sample(x0, t, torch.randn_like(x0))
+    mse = F.mse_loss(model.denoiser(x_t, cme, t), x0)
+    return ce, mse, acc
+
+
+class ActiveHead:
+    """Trains the token head over the codes that occur in the training tokens only (the others are never
+    a target, and a 128 x 8192 product per position is the largest cost of a step); on exit the full head
+    gets these rows back and the absent codes weight 0 and bias -1e4, so sampling never picks them
+    (the same argmax as a softmax restricted to the trained codes)."""
+
+    def __init__(self, torch, backbone, tokens):
+        self.torch, self.bb = torch, backbone
+        self.codes = torch.from_numpy(np_unique(tokens))
+        self.remap = torch.full((backbone.codes,), -1, dtype=torch.long)
+        self.remap[self.codes] = torch.arange(len(self.codes))
+        self.full = backbone.token_head
+
+    def __enter__(self):
+        torch = self.torch
+        head = torch.nn.Linear(self.full.in_features, len(self.codes))
+        with torch.no_grad():
+            head.weight.copy_(self.full.weight[self.codes])
+            head.bias.copy_(self.full.bias[self.codes])
+        self.bb.token_head = head
+        return self
+
+    def __exit__(self, *exc):
+        torch, head = self.torch, self.bb.token_head
+        with torch.no_grad():
+            self.full.weight.zero_()
+            self.full.bias.fill_(-1e4)
+            self.full.weight[self.codes] = head.weight
+            self.full.bias[self.codes] = head.bias
+        self.bb.token_head = self.full
+        self.remap = torch.arange(self.bb.codes)  # the full head's classes are the codes
+
+
+def np_unique(tokens):
+    import numpy as np
+    return np.unique(np.concatenate(tokens)).astype(np.int64)
+
+
+def train_sequences(np, torch, F, model, seqs, args, rng, remap):
+    params = [p for m in (model.text, model.backbone, model.denoiser) for p in m.parameters()]
+    opt = torch.optim.AdamW(params, lr=args.lr, weight_decay=0.0)
+    steps = len(seqs.batches(np.random.default_rng(0), args.batch_size))
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.lr, total_steps=steps * args.epochs, pct_start=0.1)
+    for m in (model.text, model.backbone, model.denoiser):
+        m.train()
+    t0 = time.time()
+    for epoch in range(args.epochs):
+        sums, count = np.zeros(3), 0
+        for idx in seqs.batches(rng, args.batch_size):
+            captions = [seqs.texts[i][int(rng.integers(0, len(seqs.texts[i])))] for i in idx]
+            drop = torch.from_numpy(rng.random(len(idx)) < args.text_dropout)
+            batch = seqs.batch(np, torch, idx, captions)
+            ce, mse, acc = sequence_losses(torch, F, model, seqs, batch, drop, args.noise_draws, remap,
+                                           args.input_noise)
+            loss = ce + args.x0_weight * mse
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(params, 1.0)
+            opt.step()
+            sched.step()
+            sums += np.array([ce.item(), mse.item(), acc.item()]) * len(idx)
+            count += len(idx)
+        m = sums / count
+        print(f"epoch {epoch + 1}/{args.epochs} token_ce {m[0]:.3f} x0_mse {m[1]:.4f} token_acc {m[2]:.3f} "
+              f"({time.time() - t0:.0f} s)", flush=True)
+    for m in (model.text, model.backbone, model.denoiser):
+        m.eval()
+    return time.time() - t0
+
+
+def evaluate_sequences(np, torch, F, model, seqs, rng, remap, batch_size=64):
+    """Teacher-forced token cross-entropy / accuracy and x0 MSE (one noise draw) with the text kept."""
+    sums, count = np.zeros(3), 0
+    with torch.no_grad():
+        for idx in seqs.batches(rng, batch_size):
+            batch = seqs.batch(np, torch, idx, [seqs.texts[i][0] for i in idx])
+            ce, mse, acc = sequence_losses(torch, F, model, seqs, batch, None, 1, remap)
+            sums += np.array([ce.item(), mse.item(), acc.item()]) * len(idx)
+            count += len(idx)
+    return sums / count
+
+
+def make_text_encoder(twin, data, args):
+    """The builtin text twin over the words of the training captions (sorted; unknown words -> <unk>)."""
+    from model.reference import builtin_text as bt
+    vocab = sorted({w for texts in data.train["texts"] for t in texts for w in bt.words(t)})
+    max_words = max(len(bt.words(t)) for texts in data.train["texts"] for t in texts)
+    cls = text_class(bt)
+    return cls(vocab, width=args.text_dim, layers=args.text_layers, heads=args.heads, ffn=2 * args.text_dim,
+               max_words=max_words, out_dim=args.text_dim)
+
+
+def text_class(bt):
+    """builtin_text.BuiltinTextModel with what unihm.UniHM expects of a text component (dim,
+    export_tensors) added when the twin lacks them; state-dict names unchanged."""
+    base = bt.BuiltinTextModel
+    if hasattr(base, "export_tensors") and hasattr(base, "dim"):
+        return base
+
+    class BuiltinText(base):
+        @property
+        def dim(self):
+            return self.proj.out_features
+
+        def export_tensors(self, prefix="builtin_text."):
+            tensors = {prefix + k: v.detach().float().numpy().copy() for k, v in self.state_dict().items()}
+            meta = {prefix + "vocab": " ".join(self.vocab_words), prefix + "heads": str(self.heads),
+                    prefix + "layers": str(len(self.layers)), prefix + "max_words": str(self.max_words)}
+            return tensors, meta
+
+    return BuiltinText
+
+
+def build_model(np, torch, twin, vae, data, args):
+    """The UniHM twin around the trained VAE: builtin text encoder over the training captions' words,
+    backbone and denoiser at the small sizes, sampler settings of the embedded benchmark."""
+    text = make_text_encoder(twin, data, args)
+    fpt = vae.frames_per_token
+    max_len = 1 + math.ceil(data.max_frames / data.fps) + math.ceil(data.max_frames / fpt)
+    backbone = twin.Backbone(vae.num_codes, 6, args.text_dim, layers=args.layers, heads=args.heads,
+                             width=args.width, ffn=args.ffn, max_len=max_len, frames=fpt)
+    denoiser = twin.Denoiser(args.width, dof=6, frames=fpt, width=args.denoiser_width, blocks=args.denoiser_blocks)
+    sampler = {"fps": data.fps, "max_frames": data.max_frames, "guidance_scale": args.guidance,
+               "rest_joints": [float(x) for x in data.rest.reshape(-1)]}
+    return twin.UniHM(vae, text, "builtin", backbone, denoiser, sampler=sampler)
+
+
+def provenance(args, record):
+    """Training provenance for the weight file's metadata."""
+    settings = {k: v for k, v in vars(args).items() if k not in ("build_dir", "out")}
+    meta = {"training.script": "tools/train_unihm.py", "training.seed": str(args.seed),
+            "training.data": f"embedded synthetic benchmark, train split, {args.train_motions} motions, "
+                             f"generator seed {args.benchmark_seed}",
+            "training.benchmark_seed": str(args.benchmark_seed), "training.vae_epochs": str(args.vae_epochs),
+            "training.epochs": str(args.epochs), "training.args": json.dumps(settings, sort_keys=True),
+            "training.record": json.dumps(record, sort_keys=True)}
+    return meta
+
+
+def export(np, model, args):
+    """The twin's export; matrices stored as float16 unless --fp32 (the C++ reader converts them), 1-D
+    tensors (biases, norms, normalisation statistics) float32."""
+    from reference import safetensors_io
+    tensors, meta = model.export_tensors()
+    if not args.fp32:
+        tensors = {k: (v.astype(np.float16) if v.ndim >= 2 else v) for k, v in tensors.items()}
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    safetensors_io.save_file(tensors, str(out), meta)
+    out.chmod(0o644)  # save_file's temporary file is private
+    n = sum(int(np.prod(v.shape)) for v in tensors.values())
+    print(f"wrote {out} ({n / 1e6:.2f} M values, {out.stat().st_size / 1e6:.2f} MB)", flush=True)
+
+
+def main():
+    args = parse_args()
+    build = pathlib.Path(args.build_dir).resolve()
+    sys.path.insert(0, str(build / "python"))
+    sys.path.insert(0, str(ROOT / "tests"))
+    sys.path.insert(0, str(ROOT))
+    import numpy as np
+    import torch
+    import unihm_eval as u
+    from model.reference import lfq_vae as lfq
+
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(args.seed)
+    rng = np.random.default_rng(args.seed)
+    t_start = time.time()
+    data = Data(u, np, args)
+    print(f"data: {data.train['n']} train / {data.test['n']} test motions at {data.fps} fps "
+          f"({time.time() - t_start:.1f} s)", flush=True)
+
+    import torch.nn.functional as F
+    with OneDnnLinear(torch, F):
+        record = train_both(np, torch, F, u, lfq, data, args, rng)
+    print(f"total {time.time() - t_start:.0f} s; record {json.dumps(record)}", flush=True)
+
+
+def train_both(np, torch, F, u, lfq, data, args, rng):
+    """Phase 1, tokens, phase 2, the record and the export."""
+    vae, vae_time = train_vae(np, torch, lfq, data, args, rng)
+    t0 = time.time()
+    train_tok, _ = vae_roundtrip(np, torch, vae, data.train["pose"])
+    test_tok, test_dec = vae_roundtrip(np, torch, vae, data.test["pose"])
+    vae_mm = joint_error_mm(np, u, data, data.test, test_dec)
+    used = len(np.unique(np.concatenate(train_tok)))
+    print(f"VAE held-out joint error {vae_mm:.1f} mm (test split, true root); {used} distinct codes in the "
+          f"training tokens; tokens in {time.time() - t0:.0f} s", flush=True)
+
+    from model.reference import unihm as twin
+    model = build_model(np, torch, twin, vae, data, args)
+    traj = np.concatenate(data.train["traj"])
+    mean, std = traj.mean(0).astype(np.float32), np.maximum(traj.std(0), 1e-2).astype(np.float32)
+    model.denoiser.traj_mean.copy_(torch.from_numpy(mean))
+    model.denoiser.traj_std.copy_(torch.from_numpy(std))
+    fpt = vae.frames_per_token
+    train_seq = Sequences(np, data.train, train_tok, mean, std, data.fps, fpt)
+    with ActiveHead(torch, model.backbone, train_tok) as head:
+        seq_time = train_sequences(np, torch, F, model, train_seq, args, rng, head.remap)
+
+    # for the record: teacher-forced scores of 512 training motions and the held-out test split
+    known = torch.full((vae.num_codes,), -1, dtype=torch.long)
+    known[head.codes] = head.codes
+    unseen = float(np.mean(~np.isin(np.concatenate(test_tok), head.codes.numpy())))
+    sub = {k: (v[:512] if isinstance(v, list) else v) for k, v in data.train.items()}
+    tr = evaluate_sequences(np, torch, F, model, Sequences(np, sub, train_tok[:512], mean, std, data.fps, fpt),
+                            np.random.default_rng(1), known)
+    te = evaluate_sequences(np, torch, F, model, Sequences(np, data.test, test_tok, mean, std, data.fps, fpt),
+                            np.random.default_rng(1), known)
+    print(f"teacher forcing, train: token_ce {tr[0]:.3f} token_acc {tr[2]:.3f} x0_mse {tr[1]:.4f}; "
+          f"test: token_ce {te[0]:.3f} (codes seen in training) token_acc {te[2]:.3f} x0_mse {te[1]:.4f}; "
+          f"{100 * unseen:.1f}% of test tokens are codes absent from the training tokens", flush=True)
+    record = {"vae_joint_error_mm": round(vae_mm, 2), "codes_used": used, "test_tokens_unseen": round(unseen, 4),
+              "train_token_acc": round(float(tr[2]), 4), "test_token_acc": round(float(te[2]), 4),
+              "test_token_ce": round(float(te[0]), 4), "test_x0_mse": round(float(te[1]), 5),
+              "vae_seconds": round(vae_time), "seq_seconds": round(seq_time)}
+    model.extra_meta.update(provenance(args, record))
+    export(np, model, args)
+    return record
+
+
+if __name__ == "__main__":
+    main()
