@@ -66,6 +66,8 @@ target_link_libraries(unihm_baselines PUBLIC unihm_evaluator)
 file(GLOB UNIHM_CLI_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/evaluator/cli/*.cpp)
 add_executable(unihm-eval ${UNIHM_CLI_SRC})
 target_link_libraries(unihm-eval PRIVATE unihm_baselines CLI11::CLI11)
+target_compile_definitions(unihm-eval PRIVATE
+  UNIHM_EMBEDDED_SAMPLER="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic.safetensors")
 
 if(UNIHM_BUILD_PYTHON)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's python, the one that sees numpy")

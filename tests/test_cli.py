@@ -110,6 +110,10 @@ def test_demo_orderings(demo_sets):
     assert r1["ground truth"] > 4 / 32
     assert r1["random motion (train)"] < 2 / 32
     assert r1["caption retrieval (train)"] > 2 * r1["random motion (train)"]
+    # The built-in UniHM checkpoint is weak (its root trajectory jumps between token chunks) but its
+    # samples follow the text: R-precision top-3 above a random training motion's.
+    r3 = metric_means(results, "r_precision_top3")
+    assert r3["UniHM (built-in)"] > r3["random motion (train)"]
     mm_dist = metric_means(results, "matching_score")
     assert mm_dist["ground truth"] < mm_dist["random motion (train)"]
     for row in results["rows"]:

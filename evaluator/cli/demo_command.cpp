@@ -9,6 +9,8 @@
 #include "evaluator/cli/report_output.hpp"
 #include "evaluator/input_error.hpp"
 #include "evaluator/synthetic/benchmark.hpp"
+#include "evaluator/unihm_sampling.hpp"
+#include "model/sampler.hpp"
 
 namespace unihm::cli {
 
@@ -21,7 +23,29 @@ struct DemoOptions {
   int mm_prompts = 32, mm_repeats = 30, decimals = 3;  // T2M uses 100 prompts; 32 keeps the demo quick
   bool quiet = false, export_only = false;
   DemoPhysicalOptions physical;  // Tables II and III
+  std::string unihm = UNIHM_EMBEDDED_SAMPLER;  // the built-in UniHM checkpoint ("" = no UniHM row)
 };
+
+// The built-in UniHM checkpoint's samples, one per item of `prompts` (its first caption and length;
+// sample i keys its own noise), with the items' captions and groups kept.
+MotionSet sample_builtin_unihm(const Sampler& sampler, const MotionSet& prompts, std::uint64_t seed) {
+  const std::vector<std::string> texts = prompts.first_texts();
+  std::vector<SampleRequest> requests;
+  for (std::int64_t i = 0; i < prompts.num_motions; ++i) {
+    SampleRequest r;
+    r.text = texts[i];
+    r.frames = static_cast<int>(prompts.lengths[i]);
+    requests.push_back(std::move(r));
+  }
+  SampleOptions options;
+  options.seed = seed;
+  MotionSet set = motion_set_from_samples(sampler.sample_many(requests, options), texts, sampler.model());
+  set.texts = prompts.texts;
+  set.texts_flat = prompts.texts_flat;
+  set.group = prompts.group;
+  set.source = "synthetic:unihm_builtin";
+  return set;
+}
 
 // A baseline: one generation per test item, and repeated generations for multimodality.
 struct Baseline {
@@ -59,6 +83,11 @@ std::vector<Baseline> make_baselines(const SyntheticBenchmark& b, const DemoOpti
   random_mm.group = prompts_set.group;
   out.push_back({"random motion (train)", "random_motion", random_motion_baseline(b.train, b.test, seed + 200),
                  std::move(random_mm)});
+  if (!o.unihm.empty()) {
+    const Sampler sampler = Sampler::load(o.unihm);
+    out.push_back({"UniHM (built-in)", "unihm_builtin", sample_builtin_unihm(sampler, b.test, seed + 300),
+                   sample_builtin_unihm(sampler, prompts_set, seed + 3000)});
+  }
   return out;
 }
 
@@ -140,6 +169,9 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--export", o->export_dir, "also write the generated sets as .npz files into this folder");
   cmd->add_option("--decimals", o->decimals, "decimals in the terminal table")->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "no progress bar");
+  cmd->add_option("--unihm", o->unihm,
+                  "weights of the 'UniHM (built-in)' row of Table I (sampled for every test prompt; '' for no row)")
+      ->capture_default_str();
   cmd->add_flag("--export-only", o->export_only, "write the sets (--export DIR) and stop, without scoring");
   cmd->add_flag("--no-hoi", [o](std::int64_t) { o->physical.hoi = false; }, "skip Table II (Text-to-HOI)");
   cmd->add_flag("--no-scene", [o](std::int64_t) { o->physical.scene = false; }, "skip Table III (in-scene)");
