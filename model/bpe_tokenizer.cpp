@@ -1,7 +1,7 @@
 // CLIP's byte-level BPE tokenizer (see bpe_tokenizer.hpp for the definition and its documented limits).
 #include "model/bpe_tokenizer.hpp"
 
-#include <dlfcn.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <climits>
@@ -244,26 +244,16 @@ std::string read_bytes(const std::string& path) {
   return ss.str();
 }
 
-// gzip via the system zlib loaded at run time: unihm_model does not link zlib (linking ZLIB::ZLIB
-// would let this call gzopen directly); libz.so.1 is always present (libzip depends on it).
+// OpenAI's merges file is gzip-compressed (bpe_simple_vocab_16e6.txt.gz): zlib reads it.
 std::string gunzip(const std::string& path) {
-  void* lib = dlopen("libz.so.1", RTLD_NOW | RTLD_LOCAL);
-  if (!lib) throw std::invalid_argument(path + ": gzip-compressed, but zlib (libz.so.1) cannot be loaded: gunzip it");
-  using OpenFn = void* (*)(const char*, const char*);
-  using ReadFn = int (*)(void*, void*, unsigned);
-  using CloseFn = int (*)(void*);
-  auto gz_open = reinterpret_cast<OpenFn>(dlsym(lib, "gzopen"));
-  auto gz_read = reinterpret_cast<ReadFn>(dlsym(lib, "gzread"));
-  auto gz_close = reinterpret_cast<CloseFn>(dlsym(lib, "gzclose"));
-  if (!gz_open || !gz_read || !gz_close) throw std::invalid_argument(path + ": zlib lacks gzopen/gzread/gzclose");
-  void* gz = gz_open(path.c_str(), "rb");
+  gzFile gz = gzopen(path.c_str(), "rb");
   if (!gz) throw std::invalid_argument(path + ": cannot open the gzip BPE merges file");
   std::string out;
   std::vector<char> buf(1 << 20);
   int got = 0;
-  while ((got = gz_read(gz, buf.data(), static_cast<unsigned>(buf.size()))) > 0) out.append(buf.data(), got);
-  const int closed = gz_close(gz);  // Z_BUF_ERROR (-5) when the stream was truncated
-  if (got < 0 || closed != 0) throw std::invalid_argument(path + ": corrupt or truncated gzip data");
+  while ((got = gzread(gz, buf.data(), static_cast<unsigned>(buf.size()))) > 0) out.append(buf.data(), got);
+  const int closed = gzclose(gz);  // Z_BUF_ERROR (-5) when the stream was truncated
+  if (got < 0 || closed != Z_OK) throw std::invalid_argument(path + ": corrupt or truncated gzip data");
   return out;
 }
 
