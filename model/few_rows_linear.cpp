@@ -13,7 +13,7 @@ constexpr Eigen::Index kBlock = 64;        // output columns per task, never thr
 // Multiply-adds below which one thread does it all: a fork/join per product costs microseconds on an
 // idle machine but milliseconds on an oversubscribed one, and the denoiser runs ~8000 products of
 // 2 x 512 x 512 per sample; only the backbone's larger products (>= 2 x 512 x 1536) are split.
-constexpr double kParallelWork = 1.0e6;
+constexpr double kParallelWork = 2.0e5;
 }  // namespace
 
 void few_rows_forward(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, RowMatrixF& y) {

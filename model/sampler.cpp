@@ -232,6 +232,9 @@ SampleResult Sampler::sample(const SampleRequest& req, const SampleOptions& opt)
 std::vector<SampleResult> Sampler::sample_many(const std::vector<SampleRequest>& requests,
                                                const SampleOptions& options) const {
   const int n = static_cast<int>(requests.size());
+  // One sample: no enclosing region, so the products inside get the threads (a serialised outer
+  // region makes every inner one a nested team, about 10x slower in libgomp, measured).
+  if (n == 1) return {sample(requests[0], options)};
   std::vector<SampleResult> out(requests.size());
   std::vector<std::exception_ptr> errors(requests.size());
   // Whole samples in parallel (the products inside then run on their own thread): no result depends
