@@ -1,11 +1,16 @@
 // Python face of the replication protocol and the embedded benchmark.
 #include <pybind11/stl.h>
 
+#include <filesystem>
+#include <optional>
+
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
 #include "evaluator/motion_set.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
+#include "evaluator/physical_scoring.hpp"
+#include "evaluator/physical_shards.hpp"
 #include "evaluator/shards.hpp"
 #include "evaluator/synthetic/benchmark.hpp"
 #include "evaluator/input_error.hpp"
@@ -28,13 +33,40 @@ std::string label_of(const py::handle& value, const std::string& fallback) {
   return py::str(py::module_::import("os").attr("fspath")(value));
 }
 
+// A folder keyword (str or os.PathLike), else `folder` beside a ground-truth path, else "".
+std::string folder_arg(const py::object& value, const py::handle& ground_truth, const std::string& folder) {
+  const py::object fspath = py::module_::import("os").attr("fspath");
+  if (!value.is_none()) return py::str(fspath(value));
+  if (py::isinstance<py::dict>(ground_truth)) return "";
+  return (std::filesystem::path(py::str(fspath(ground_truth)).cast<std::string>()).parent_path() / folder).string();
+}
+
+// score()'s physical keywords as PhysicalOptions (the CLI's flags, the same defaults).
+PhysicalOptions score_physical_options(const py::handle& ground_truth, const py::object& objects,
+                                       const py::object& scenes, const std::string& body_model,
+                                       float contact_threshold, bool chois_rotation, const std::string& sdf_grid,
+                                       const std::string& scene_out_of_bounds) {
+  PhysicalOptions p;
+  p.objects_dir = folder_arg(objects, ground_truth, "objects");
+  p.scenes_dir = folder_arg(scenes, ground_truth, "scenes");
+  p.body_model = body_model;
+  if (!(contact_threshold > 0.0f)) throw InputError("", "contact_threshold", "must be a positive distance in metres");
+  p.contact_threshold = p.contact_ratio_threshold = contact_threshold;
+  p.chois_rotation_compat = chois_rotation;
+  p.sdf_mode = parse_sdf_mode(sdf_grid, "sdf_grid");
+  p.scene_out_of_bounds = parse_out_of_bounds(scene_out_of_bounds, "scene_out_of_bounds");
+  return p;
+}
+
 py::object score(const py::handle& ground_truth, const py::list& generated, py::object labels,
                  py::object multimodality, const std::string& features, int replications, std::uint32_t seed,
                  int batch_size, int diversity_times, int multimodality_times, bool random_crops,
                  const std::string& dataset, const std::string& commit, const std::string& driver,
                  std::int64_t max_generated, const std::string& glove_vectors, const std::string& glove_words,
                  const std::string& replay, const std::string& shard, const std::string& shard_out,
-                 py::object shards) {
+                 py::object shards, const py::object& objects, const py::object& scenes, const std::string& body_model,
+                 float contact_threshold, bool chois_rotation, const std::string& sdf_grid,
+                 const std::string& scene_out_of_bounds, bool physical) {
   const MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
   std::vector<MotionSet> gens, mms(generated.size());
   RunLabels run{dataset, commit, label_of(ground_truth, "<dict>"), {}, {}};
@@ -64,20 +96,39 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   std::vector<std::string> shard_files;
   if (!shards.is_none())
     for (const auto& p : shards) shard_files.push_back(py::str(py::module_::import("os").attr("fspath")(p)));
+  bool any_physical = physical && carries_physical_inputs(gt);
+  for (const auto& g : gens) any_physical = any_physical || (physical && carries_physical_inputs(g));
+  std::optional<PhysicalOptions> phys;
+  if (any_physical)
+    phys = score_physical_options(ground_truth, objects, scenes, body_model, contact_threshold, chois_rotation, sdf_grid,
+                                  scene_out_of_bounds);
   std::string text;
   {
     py::gil_scoped_release release;
     auto extractor = make_feature_extractor(features, glove_vectors, glove_words);
     if (!shard.empty()) {  // embed one shard; nothing is scored
       if (shard_out.empty()) throw InputError("", "shard_out", "shard= needs shard_out=PATH");
-      save_npz(shard_out, embed_shard(gt, models, *extractor, s, parse_shard(shard)));
+      const ShardSpec spec = parse_shard(shard);
+      std::optional<PhysicalRows> rows;
+      if (phys) rows = compute_physical_rows(gt, models, *phys, s.max_generated, spec);
+      NpzArchive out = embed_shard(gt, models, *extractor, s, spec);
+      if (rows) add_physical_shard(out, *rows, *phys);
+      save_npz(shard_out, out);
       text = "null";
     } else {
       std::unique_ptr<PassEmbeddings> merged;
-      if (!shard_files.empty()) merged = load_shards(shard_files, shard_fingerprint(gt, models, *extractor, s));
+      std::optional<PhysicalRows> rows;
+      if (!shard_files.empty()) {
+        std::vector<ShardFile> files = read_shards(shard_files, shard_fingerprint(gt, models, *extractor, s));
+        if (phys) rows = physical_rows_from_shards(files, *phys);
+        merged = shard_embeddings(std::move(files));
+      } else if (phys) {
+        rows = compute_physical_rows(gt, models, *phys, s.max_generated);
+      }
       std::unique_ptr<ProtocolDraws> draws = replay.empty() ? nullptr : make_replay_draws(replay, s.replications);
       ScoreReport report = run_protocol(gt, models, *extractor, s, {}, draws.get(), merged.get());
       report.driver = driver;
+      if (rows) append_physical_series(report, *rows, s.seed, s.replications);
       text = results_to_json(report, run).dump();
     }
   }
@@ -110,11 +161,19 @@ void bind_protocol(py::module_& m) {
         py::arg("multimodality_times") = 10, py::arg("random_crops") = true, py::arg("dataset") = "",
         py::arg("commit") = "", py::arg("driver") = "t2m", py::arg("max_generated") = 0,
         py::arg("glove_vectors") = "", py::arg("glove_words") = "", py::arg("replay") = "", py::arg("shard") = "", py::arg("shard_out") = "",
-        py::arg("shards") = py::none(),
+        py::arg("shards") = py::none(), py::arg("objects") = py::none(), py::arg("scenes") = py::none(),
+        py::arg("body_model") = "", py::arg("contact_threshold") = 0.05f, py::arg("chois_rotation") = false,
+        py::arg("sdf_grid") = "exact", py::arg("scene_out_of_bounds") = "free", py::arg("physical") = true,
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
 load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets
-with a 'group' key.)doc");
+with a 'group' key.
+Physical metrics, as the CLI: when a set names objects or scenes (and physical=True), contact,
+penetration, collision and foot sliding rows are added; meshes from `objects` (default objects/ beside a
+ground-truth path), grids from `scenes` (default scenes/); body_model, contact_threshold (m),
+chois_rotation, sdf_grid ('exact' | 'chois256') and scene_out_of_bounds ('free' | 'occupied') are the
+CLI's --body-model, --contact-threshold, --chois-rotation, --sdf-grid and --scene-out-of-bounds. Shards
+(shard=/shard_out=, then shards=) carry them.)doc");
   m.def("make_synthetic_benchmark", &synthetic_benchmark, py::arg("train_motions") = 2048,
         py::arg("test_motions") = 1024, py::arg("seed") = 2024,
         "The embedded synthetic benchmark: dict(train=..., test=..., train_family=[...], test_family=[...]).");

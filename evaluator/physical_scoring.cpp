@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 
+#include "evaluator/input_error.hpp"
 #include "evaluator/metric_catalog.hpp"
 #include "evaluator/random_streams.hpp"
 
@@ -37,10 +38,31 @@ std::vector<double> bootstrap(const std::vector<double>& values, std::uint32_t s
   return out;
 }
 
+// The items [first, last) of a set, or the set itself when that is all of it.
+const MotionSet* items_of(const MotionSet& set, std::int64_t first, std::int64_t last, std::unique_ptr<MotionSet>& keep) {
+  if (first == 0 && last == set.num_motions) return &set;
+  std::vector<std::int64_t> idx;
+  for (std::int64_t i = first; i < last; ++i) idx.push_back(i);
+  keep = std::make_unique<MotionSet>(set.subset(idx));
+  return keep.get();
+}
+
 }  // namespace
 
 bool carries_physical_inputs(const MotionSet& set) {
   return set.extras.count("object_name") != 0 || set.extras.count("scene_name") != 0;
+}
+
+ObjectSdfMode parse_sdf_mode(const std::string& text, const std::string& key) {
+  if (text == "exact") return ObjectSdfMode::exact;
+  if (text == "chois256") return ObjectSdfMode::chois256;
+  throw InputError("", key, "'" + text + "' is not exact or chois256");
+}
+
+OutOfBounds parse_out_of_bounds(const std::string& text, const std::string& key) {
+  if (text == "free") return OutOfBounds::free;
+  if (text == "occupied") return OutOfBounds::occupied;
+  throw InputError("", key, "'" + text + "' is not free or occupied");
 }
 
 std::string published_physical_name(const std::string& name) {
@@ -48,23 +70,29 @@ std::string published_physical_name(const std::string& name) {
 }
 
 PhysicalRows compute_physical_rows(const MotionSet& gt, const std::vector<ModelInput>& models,
-                                   const PhysicalOptions& options, std::int64_t max_generated) {
+                                   const PhysicalOptions& options, std::int64_t max_generated, ShardSpec shard) {
   PhysicalRows out;
-  const MotionSet* reference = gt.extras.count("object_name") ? &gt : nullptr;
-  out.rows.push_back(physical_metrics(gt, options, reference));
+  const auto [g0, g1] = shard_range(gt.num_motions, shard);
+  std::unique_ptr<MotionSet> gt_part;
+  const MotionSet* gt_items = items_of(gt, g0, g1, gt_part);
+  const bool has_labels = gt.extras.count("object_name") != 0;
+  // A shard may own no item of a small set: its part of that row is empty.
+  const auto score = [&](const MotionSet& set, const MotionSet* reference) {
+    return set.num_motions == 0 ? PhysicalMetricsResult{} : physical_metrics(set, options, reference);
+  };
+  out.rows.push_back(score(*gt_items, has_labels ? gt_items : nullptr));
   for (const auto& m : models) {
-    std::unique_ptr<MotionSet> limited;
-    const MotionSet* set = m.motions;
-    if (max_generated > 0 && set->num_motions > max_generated) {
-      std::vector<std::int64_t> first(static_cast<std::size_t>(max_generated));
-      for (std::int64_t i = 0; i < max_generated; ++i) first[i] = i;
-      limited = std::make_unique<MotionSet>(set->subset(first));
-      set = limited.get();
-    }
+    const std::int64_t n = max_generated > 0 ? std::min(max_generated, m.motions->num_motions) : m.motions->num_motions;
+    const auto [a, b] = shard_range(n, shard);
+    std::unique_ptr<MotionSet> part;
+    const MotionSet* set = items_of(*m.motions, a, b, part);
     if (carries_physical_inputs(gt) && !carries_physical_inputs(*set))
       out.warnings.push_back(fmt::format("{}: names no object or scene: only foot sliding is computed for it", m.label));
-    const bool labels = reference && same_layout(*set, gt);
-    out.rows.push_back(physical_metrics(*set, options, labels ? reference : nullptr));
+    // Contact labels need the same motions as the ground truth: the same layout over the whole
+    // (limited) set, then the same items.
+    std::unique_ptr<MotionSet> limited;
+    const bool labels = has_labels && n == gt.num_motions && same_layout(*items_of(*m.motions, 0, n, limited), gt);
+    out.rows.push_back(score(*set, labels ? gt_items : nullptr));
   }
   return out;
 }

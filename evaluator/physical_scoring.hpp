@@ -18,6 +18,7 @@
 
 #include "evaluator/physical_metrics.hpp"
 #include "evaluator/protocol.hpp"
+#include "evaluator/shards.hpp"
 
 namespace unihm {
 
@@ -32,12 +33,18 @@ struct PhysicalRows {
 
 // Throws InputError when a mesh or grid is missing, a name is unknown, or poses are malformed
 // (physical_metrics' messages name the object or scene, the folder and the motion).
+// With a shard, only the items [first, last) of shard_range each row owns (after max_generated).
 PhysicalRows compute_physical_rows(const MotionSet& ground_truth, const std::vector<ModelInput>& models,
-                                   const PhysicalOptions& options, std::int64_t max_generated = 0);
+                                   const PhysicalOptions& options, std::int64_t max_generated = 0,
+                                   ShardSpec shard = {});
 
 // Appends the bootstrap series of each row's metrics to report.rows (same order as compute's rows),
 // keeping every row's metrics in metric_catalog() order; appends the warnings.
 void append_physical_series(ScoreReport& report, const PhysicalRows& rows, std::uint32_t seed, int replications);
+
+// The spellings of score's options (CLI flags, Python keywords); InputError naming `key` otherwise.
+ObjectSdfMode parse_sdf_mode(const std::string& text, const std::string& key);          // exact | chois256
+OutOfBounds parse_out_of_bounds(const std::string& text, const std::string& key);       // free | occupied
 
 // The published (catalog) name of a physical_metrics() name.
 std::string published_physical_name(const std::string& physical_name);

@@ -14,9 +14,6 @@ namespace {
 std::string motion_key(int rep, std::uint64_t pass) { return fmt::format("motion_r{}_p{}", rep, pass); }
 std::string text_key(int rep, std::uint64_t pass) { return fmt::format("text_r{}_p{}", rep, pass); }
 
-std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t n, ShardSpec s) {
-  return {n * s.index / s.count, n * (s.index + 1) / s.count};
-}
 
 // The first max_generated items of generated sets, as the protocol's rows use them.
 std::vector<MotionSet> limited_sets(const std::vector<ModelInput>& models, const ProtocolSettings& s) {
@@ -101,6 +98,10 @@ class ShardedEmbeddings : public PassEmbeddings {
 
 }  // namespace
 
+std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t n, ShardSpec s) {
+  return {n * s.index / s.count, n * (s.index + 1) / s.count};
+}
+
 ShardSpec parse_shard(const std::string& text) {
   ShardSpec s;
   char slash = 0;
@@ -156,7 +157,7 @@ NpzArchive embed_shard(const MotionSet& gt, const std::vector<ModelInput>& model
   return out;
 }
 
-std::unique_ptr<PassEmbeddings> load_shards(const std::vector<std::string>& paths, const std::string& fingerprint) {
+std::vector<ShardFile> read_shards(const std::vector<std::string>& paths, const std::string& fingerprint) {
   if (paths.empty()) throw InputError("", "shards", "no shard files given");
   std::map<int, std::pair<std::string, NpzArchive>> by_index;
   int count = -1;
@@ -176,9 +177,17 @@ std::unique_ptr<PassEmbeddings> load_shards(const std::vector<std::string>& path
   }
   if (static_cast<int>(by_index.size()) != count)
     throw InputError(paths.front(), "shard", fmt::format("{} of {} shards given", by_index.size(), count));
-  std::vector<std::pair<std::string, NpzArchive>> ordered;
+  std::vector<ShardFile> ordered;
   for (auto& [i, entry] : by_index) ordered.push_back(std::move(entry));
-  return std::make_unique<ShardedEmbeddings>(std::move(ordered));
+  return ordered;
+}
+
+std::unique_ptr<PassEmbeddings> shard_embeddings(std::vector<ShardFile> shards) {
+  return std::make_unique<ShardedEmbeddings>(std::move(shards));
+}
+
+std::unique_ptr<PassEmbeddings> load_shards(const std::vector<std::string>& paths, const std::string& fingerprint) {
+  return shard_embeddings(read_shards(paths, fingerprint));
 }
 
 }  // namespace unihm

@@ -5,8 +5,10 @@
 // streams, and each embedding is computed in a canonical batch, so the merged run is the single run,
 // bit for bit. Shard file (.npz): motion_r{rep}_p{pass}, text_r{rep}_p{pass} float32 (items, D);
 // shard int64 [index, count]; fingerprint unicode (the settings and inputs it was made with).
+#include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "evaluator/npz.hpp"
@@ -18,6 +20,8 @@ struct ShardSpec {
   int index = 0, count = 1;
 };
 ShardSpec parse_shard(const std::string& text);  // "i/n", 0 <= i < n; InputError otherwise
+// The items [first, last) of n that shard s owns: [n i / count, n (i + 1) / count).
+std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t n, ShardSpec s);
 
 // What a shard must agree on with the others: settings, extractor, inputs' sizes.
 std::string shard_fingerprint(const MotionSet& gt, const std::vector<ModelInput>& models,
@@ -26,7 +30,13 @@ std::string shard_fingerprint(const MotionSet& gt, const std::vector<ModelInput>
 NpzArchive embed_shard(const MotionSet& gt, const std::vector<ModelInput>& models, FeatureExtractor& fx,
                        const ProtocolSettings& settings, ShardSpec shard, const ProgressFn& progress = {});
 
-// All shards of one run (any order; each index once, fingerprints equal to `fingerprint`).
+// A shard file's path and contents.
+using ShardFile = std::pair<std::string, NpzArchive>;
+// All shards of one run (any order; each index once, fingerprints equal to `fingerprint`), read and
+// checked, in shard order.
+std::vector<ShardFile> read_shards(const std::vector<std::string>& paths, const std::string& fingerprint);
+// The embeddings of read_shards' files, as the protocol consumes them.
+std::unique_ptr<PassEmbeddings> shard_embeddings(std::vector<ShardFile> shards);
 std::unique_ptr<PassEmbeddings> load_shards(const std::vector<std::string>& paths, const std::string& fingerprint);
 
 }  // namespace unihm

@@ -10,9 +10,9 @@ namespace unihm {
 namespace {
 constexpr Eigen::Index kMaxRows = 4;
 constexpr Eigen::Index kBlock = 64;        // output columns per task, never thread-dependent
-// Multiply-adds below which one thread does it all: a fork/join per product costs microseconds on an
-// idle machine but milliseconds on an oversubscribed one, and the denoiser runs ~8000 products of
-// 2 x 512 x 512 per sample; only the backbone's larger products (>= 2 x 512 x 1536) are split.
+// Multiply-adds below which one thread does it all. On an idle machine a fork/join costs a few
+// microseconds, so even the denoiser's 2 x 512 x 512 products gain from 2 threads (0.33 -> 0.17 s
+// per sample, measured); on an oversubscribed machine spinning barriers make any split slow.
 constexpr double kParallelWork = 2.0e5;
 }  // namespace
 

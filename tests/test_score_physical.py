@@ -106,3 +106,66 @@ def test_help_teaches_physical_flags(cli):
     for flag in ("--objects", "--scenes", "--body-model", "--contact-threshold", "--chois-rotation", "--sdf-grid",
                  "--scene-out-of-bounds", "--no-physical"):
         assert flag in r.stdout
+
+
+PHYSICAL = ("collision_object", "contact_ratio", "penetration", "contact_chois", "foot_sliding", "collision_scene")
+
+
+def physical_of(results):
+    return [{k: v for k, v in row["metrics"].items() if k.startswith(PHYSICAL)} for row in results["rows"]]
+
+
+@pytest.mark.parametrize("part,gen", [("hoi", "object_into_body"), ("scene", "through_obstacles")])
+def test_shards_carry_physical_metrics(cli, sets, tmp_path, part, gen):
+    """score --shard i/3 + merge gives the single run's physical values bit for bit (gt and model rows)."""
+    gt, g = sets / part / "test.npz", [sets / part / f"{gen}.npz"]
+    for i in range(3):
+        assert score(cli, gt, g, tmp_path / f"s{i}.npz", "--shard", f"{i}/3").returncode == 0
+    merged = tmp_path / "merged.json"
+    r = run(cli, "merge", *[str(tmp_path / f"s{i}.npz") for i in (2, 0, 1)], "--gt", str(gt), "--gen", str(g[0]),
+            "--features", "kinetic", "--replications", "3", "--quiet", "--out", str(merged))
+    assert r.returncode == 0, r.stderr
+    single = tmp_path / "single.json"
+    assert score(cli, gt, g, single).returncode == 0
+    got, want = physical_of(json.loads(merged.read_text())), physical_of(json.loads(single.read_text()))
+    assert all(len(row) >= 2 for row in want)  # foot sliding and the object or scene metrics
+    assert got == want
+
+
+def test_merge_refuses_shards_without_or_with_other_physical_options(cli, sets, tmp_path):
+    gt, g = sets / "hoi/test.npz", sets / "hoi/noise_1cm.npz"
+    common = ["--gt", str(gt), "--gen", str(g), "--features", "kinetic", "--replications", "3", "--quiet"]
+    for i in range(2):
+        assert run(cli, "score", *common, "--no-physical", "--shard", f"{i}/2", "--out",
+                   str(tmp_path / f"n{i}.npz")).returncode == 0
+        assert run(cli, "score", *common, "--shard", f"{i}/2", "--out", str(tmp_path / f"p{i}.npz")).returncode == 0
+    out = tmp_path / "bad.json"
+    r = run(cli, "merge", str(tmp_path / "n0.npz"), str(tmp_path / "n1.npz"), *common, "--out", str(out))
+    assert r.returncode == 2 and "n0.npz" in r.stderr and "physical_rows" in r.stderr and "--no-physical" in r.stderr
+    r = run(cli, "merge", str(tmp_path / "p0.npz"), str(tmp_path / "p1.npz"), *common, "--contact-threshold", "0.03",
+            "--out", str(out))
+    assert r.returncode == 2 and "physical_options" in r.stderr
+    assert not out.exists()
+    # Shards without physical parts still merge when the merge asks for none.
+    r = run(cli, "merge", str(tmp_path / "n0.npz"), str(tmp_path / "n1.npz"), *common, "--no-physical", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+
+
+def test_python_score_has_the_physical_metrics(cli, sets, tmp_path):
+    """unihm_eval.score computes what the CLI computes (paths: folders beside the ground truth; dicts: given)."""
+    import unihm_eval
+    gt, g = sets / "hoi/test.npz", sets / "hoi/object_into_body.npz"
+    out = tmp_path / "cli.json"
+    assert score(cli, gt, [g], out, "--contact-threshold", "0.04").returncode == 0
+    kw = dict(features="kinetic", replications=3, contact_threshold=0.04)
+    by_path = unihm_eval.score(str(gt), [str(g)], **kw)
+    by_dict = unihm_eval.score(unihm_eval.load_motion_set(str(gt)), [unihm_eval.load_motion_set(str(g))],
+                               objects=sets / "hoi/objects", **kw)
+    want = physical_of(json.loads(out.read_text()))
+    assert want[0]["contact_ratio"]["mean"] > 0.9
+    assert physical_of(by_path) == want and physical_of(by_dict) == want
+    assert "contact_ratio" not in unihm_eval.score(str(gt), [str(g)], physical=False, **kw)["rows"][0]["metrics"]
+    with pytest.raises(ValueError, match="sdf_grid"):
+        unihm_eval.score(str(gt), [str(g)], sdf_grid="coarse", **kw)
+    with pytest.raises(ValueError, match="no_such"):
+        unihm_eval.score(str(gt), [str(g)], objects=tmp_path / "no_such", **kw)

@@ -5,7 +5,10 @@
 #include "evaluator/cli/progress.hpp"
 #include "evaluator/cli/report_output.hpp"
 #include "evaluator/cli/score_options.hpp"
+#include "evaluator/physical_shards.hpp"
 #include "evaluator/shards.hpp"
+
+#include <optional>
 
 namespace unihm::cli {
 
@@ -17,14 +20,17 @@ struct MergeOptions {
 
 int run_merge(const MergeOptions& o) {
   auto in = load_score_inputs(o.score);
-  const auto embeddings =
-      load_shards(o.shards, shard_fingerprint(in->gt, in->models, *in->extractor, in->settings));
+  std::vector<ShardFile> shards = read_shards(o.shards, shard_fingerprint(in->gt, in->models, *in->extractor, in->settings));
+  std::optional<PhysicalRows> physical;
+  if (wants_physical(o.score, *in)) physical = physical_rows_from_shards(shards, physical_options(o.score));
+  const auto embeddings = shard_embeddings(std::move(shards));
   ProgressBar bar(!o.score.quiet);
   ScoreReport report = run_protocol(in->gt, in->models, *in->extractor, in->settings,
                                     [&](int d, int t, const std::string& w) { bar.update(d, t, w); }, nullptr,
                                     embeddings.get());
   bar.update(0, 0, "");
   report.driver = o.score.driver;
+  if (physical) append_physical_series(report, *physical, in->settings.seed, in->settings.replications);
   emit_report(report, in->labels, o.score.out, o.score.decimals);
   return 0;
 }
@@ -38,9 +44,12 @@ void add_merge_command(CLI::App& app, Action& action) {
       "that of one `score` run, bit for bit. Example (two machines, then one merge):\n"
       "  unihm-eval score --gt gt.npz --gen mine.npz --shard 0/2 --out s0.npz   # machine A\n"
       "  unihm-eval score --gt gt.npz --gen mine.npz --shard 1/2 --out s1.npz   # machine B\n"
-      "  unihm-eval merge s0.npz s1.npz --gt gt.npz --gen mine.npz --out results.json");
+      "  unihm-eval merge s0.npz s1.npz --gt gt.npz --gen mine.npz --out results.json\n"
+      "Physical metrics (sets with objects or scenes) travel in the shards: give merge the same physical\n"
+      "options (--contact-threshold, --sdf-grid, ...); the mesh and grid folders are not needed again.");
   cmd->add_option("shards", o->shards, "shard files (.npz), any order")->required();
   add_protocol_options(cmd, o->score);
+  add_physical_options(cmd, o->score);
   cmd->callback([o, &action] { action = [o] { return run_merge(*o); }; });
 }
 

@@ -10,13 +10,13 @@
 #include "evaluator/input_error.hpp"
 #include "evaluator/motion_set.hpp"
 #include "evaluator/physical_scoring.hpp"
+#include "evaluator/physical_shards.hpp"
 #include "evaluator/protocol_draws.hpp"
 #include "evaluator/cli/score_options.hpp"
 #include "evaluator/shards.hpp"
 
 namespace unihm::cli {
 
-namespace {
 bool wants_physical(const ScoreOptions& o, const ScoreInputs& in) {
   if (o.no_physical) return false;
   bool any = carries_physical_inputs(in.gt);
@@ -24,6 +24,7 @@ bool wants_physical(const ScoreOptions& o, const ScoreInputs& in) {
   return any;
 }
 
+namespace {
 std::string beside_gt(const ScoreOptions& o, const std::string& folder) {
   return (std::filesystem::path(o.gt).parent_path() / folder).string();
 }
@@ -34,7 +35,12 @@ int run_score(const ScoreOptions& o) {
   const auto progress = [&](int d, int t, const std::string& w) { bar.update(d, t, w); };
   if (!o.shard.empty()) {  // embed this shard's items only; `merge` scores the shards
     if (o.out.empty()) throw InputError("", "--out", "--shard needs --out SHARD.npz");
-    const NpzArchive shard = embed_shard(in->gt, in->models, *in->extractor, in->settings, parse_shard(o.shard), progress);
+    const ShardSpec spec = parse_shard(o.shard);
+    std::optional<PhysicalRows> physical;  // first, so a missing mesh fails before the embedding
+    if (wants_physical(o, *in))
+      physical = compute_physical_rows(in->gt, in->models, physical_options(o), in->settings.max_generated, spec);
+    NpzArchive shard = embed_shard(in->gt, in->models, *in->extractor, in->settings, spec, progress);
+    if (physical) add_physical_shard(shard, *physical, physical_options(o));
     bar.update(0, 0, "");
     save_npz(o.out, shard);
     fmt::print("shard {} written to {}\n", o.shard, o.out);
@@ -129,20 +135,8 @@ PhysicalOptions physical_options(const ScoreOptions& o) {
   if (!(o.contact_threshold > 0.0f)) throw InputError("", "--contact-threshold", "must be a positive distance in metres");
   p.contact_threshold = p.contact_ratio_threshold = o.contact_threshold;
   p.chois_rotation_compat = o.chois_rotation;
-  if (o.sdf_grid == "exact") {
-    p.sdf_mode = ObjectSdfMode::exact;
-  } else if (o.sdf_grid == "chois256") {
-    p.sdf_mode = ObjectSdfMode::chois256;
-  } else {
-    throw InputError("", "--sdf-grid", "'" + o.sdf_grid + "' is not exact or chois256");
-  }
-  if (o.scene_out_of_bounds == "free") {
-    p.scene_out_of_bounds = OutOfBounds::free;
-  } else if (o.scene_out_of_bounds == "occupied") {
-    p.scene_out_of_bounds = OutOfBounds::occupied;
-  } else {
-    throw InputError("", "--scene-out-of-bounds", "'" + o.scene_out_of_bounds + "' is not free or occupied");
-  }
+  p.sdf_mode = parse_sdf_mode(o.sdf_grid, "--sdf-grid");
+  p.scene_out_of_bounds = parse_out_of_bounds(o.scene_out_of_bounds, "--scene-out-of-bounds");
   return p;
 }
 

@@ -30,6 +30,9 @@ void add_protocol_options(CLI::App* cmd, ScoreOptions& o);
 void add_physical_options(CLI::App* cmd, ScoreOptions& o);
 // The physical options of a run (folders resolved); InputError naming the flag on a bad value.
 PhysicalOptions physical_options(const ScoreOptions& o);
+struct ScoreInputs;
+// True when a set names objects or scenes and --no-physical is not given.
+bool wants_physical(const ScoreOptions& o, const ScoreInputs& in);
 
 // The sets of a run, loaded and validated, and what the protocol needs of them.
 struct ScoreInputs {

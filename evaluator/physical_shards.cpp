@@ -1,0 +1,122 @@
+// Per-motion physical values in shard files and back (see physical_shards.hpp).
+#include "evaluator/physical_shards.hpp"
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "evaluator/input_error.hpp"
+
+namespace unihm {
+namespace {
+
+std::string names_key(std::size_t row) { return fmt::format("physical_r{}_names", row); }
+std::string values_key(std::size_t row) { return fmt::format("physical_r{}_values", row); }
+
+// The metric names any motion of the row has, in physical_metric_info order.
+std::vector<std::string> row_names(const PhysicalMetricsResult& row) {
+  std::vector<std::string> names;
+  for (const auto& info : physical_metric_info())
+    for (const auto& motion : row.motions)
+      if (motion.has(info.name)) {
+        names.push_back(info.name);
+        break;
+      }
+  return names;
+}
+
+const NpyArray& member(const ShardFile& shard, const std::string& key) {
+  const auto it = shard.second.find(key);
+  if (it == shard.second.end())
+    throw InputError(shard.first, key, "missing: the shard has a physical part but not this array");
+  return it->second;
+}
+
+// Appends one shard's motions of row `row` to `out`.
+void read_row(const ShardFile& shard, std::size_t row, PhysicalMetricsResult& out) {
+  const std::vector<std::string> names = member(shard, names_key(row)).to_strings();
+  const NpyArray& values = member(shard, values_key(row));
+  if (values.shape.size() != 2 || values.shape[1] != static_cast<std::int64_t>(names.size()))
+    throw InputError(shard.first, values_key(row), fmt::format("expected (items, {}) values", names.size()));
+  const std::vector<double> v = values.to_float64();
+  for (std::int64_t i = 0; i < values.shape[0]; ++i) {
+    PhysicalMetricValues motion;
+    for (std::size_t j = 0; j < names.size(); ++j) {
+      const double x = v[static_cast<std::size_t>(i) * names.size() + j];
+      if (!std::isnan(x)) motion.values[names[j]] = x;
+    }
+    out.motions.push_back(std::move(motion));
+  }
+}
+
+}  // namespace
+
+std::string physical_options_fingerprint(const PhysicalOptions& o) {
+  nlohmann::ordered_json j{{"body_model", !o.body_model.empty()},
+                           {"hand_vertex_ids", o.hand_vertex_ids.size()},
+                           {"hand_radius", o.hand_radius},
+                           {"contact_threshold", o.contact_threshold},
+                           {"contact_ratio_threshold", o.contact_ratio_threshold},
+                           {"omomo_depth", o.omomo_depth},
+                           {"collision_tolerance", o.collision_tolerance},
+                           {"chois_rotation_compat", o.chois_rotation_compat},
+                           {"sdf_mode", o.sdf_mode == ObjectSdfMode::exact ? "exact" : "chois256"},
+                           {"chois_grid_resolution", o.chois_grid_resolution},
+                           {"inside_test", o.inside_test == InsideTest::RayParity ? "ray_parity" : "winding_number"},
+                           {"scene_rounding", static_cast<int>(o.scene_rounding)},
+                           {"scene_out_of_bounds", static_cast<int>(o.scene_out_of_bounds)},
+                           {"proxy_points_per_capsule", o.proxy_points_per_capsule}};
+  return j.dump();
+}
+
+void add_physical_shard(NpzArchive& shard, const PhysicalRows& rows, const PhysicalOptions& options) {
+  const std::int64_t count = static_cast<std::int64_t>(rows.rows.size());
+  shard["physical_rows"] = NpyArray::from_int64({1}, &count);
+  for (std::size_t k = 0; k < rows.rows.size(); ++k) {
+    const PhysicalMetricsResult& row = rows.rows[k];
+    const std::vector<std::string> names = row_names(row);
+    std::vector<double> v;
+    v.reserve(row.motions.size() * names.size());
+    for (const auto& motion : row.motions)
+      for (const auto& name : names) {
+        const auto it = motion.values.find(name);
+        v.push_back(it == motion.values.end() ? std::numeric_limits<double>::quiet_NaN() : it->second);
+      }
+    shard[names_key(k)] = NpyArray::from_strings({static_cast<std::int64_t>(names.size())}, names);
+    shard[values_key(k)] = NpyArray::from_float64(
+        {static_cast<std::int64_t>(row.motions.size()), static_cast<std::int64_t>(names.size())}, v.data());
+  }
+  shard["physical_warnings"] = NpyArray::from_strings({static_cast<std::int64_t>(rows.warnings.size())}, rows.warnings);
+  shard["physical_options"] = NpyArray::from_strings({1}, {physical_options_fingerprint(options)});
+}
+
+PhysicalRows physical_rows_from_shards(const std::vector<ShardFile>& shards, const PhysicalOptions& options) {
+  PhysicalRows out;
+  const std::string fingerprint = physical_options_fingerprint(options);
+  std::int64_t rows = -1;
+  for (const ShardFile& shard : shards) {
+    if (!shard.second.count("physical_rows"))
+      throw InputError(shard.first, "physical_rows",
+                       "the sets name objects or scenes but this shard has no physical metrics (made with "
+                       "--no-physical?): make the shards with the same physical options, or merge with --no-physical");
+    const auto opts = member(shard, "physical_options").to_strings();
+    if (opts.size() != 1 || opts[0] != fingerprint)
+      throw InputError(shard.first, "physical_options",
+                       "made with other physical options than this merge (" + (opts.empty() ? "" : opts[0]) +
+                           " vs " + fingerprint + ")");
+    const auto n = member(shard, "physical_rows").to_int64();
+    if (n.size() != 1 || (rows >= 0 && n[0] != rows) || n[0] < 0)
+      throw InputError(shard.first, "physical_rows", "row count differs from the other shards'");
+    rows = n[0];
+    if (out.rows.empty()) {
+      out.rows.resize(static_cast<std::size_t>(rows));
+      out.warnings = member(shard, "physical_warnings").to_strings();  // per row, the same in every shard
+    }
+    for (std::size_t k = 0; k < out.rows.size(); ++k) read_row(shard, k, out.rows[k]);
+  }
+  return out;
+}
+
+}  // namespace unihm
