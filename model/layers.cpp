@@ -164,11 +164,14 @@ RowMatrixF MultiHeadAttention::self_attention_cached(const Eigen::Ref<const RowM
 RowMatrixF MultiHeadAttention::cross_attention(const Eigen::Ref<const RowMatrixF>& x,
                                                const Eigen::Ref<const RowMatrixF>& memory) const {
   const int w = width();
-  // in_proj rows [0, W) project queries, [W, 3W) keys and values.
-  Linear q_proj{in_proj.weight.topRows(w), in_proj.bias.size() ? Eigen::RowVectorXf(in_proj.bias.head(w)) : Eigen::RowVectorXf()};
-  Linear kv_proj{in_proj.weight.bottomRows(2 * w),
-                 in_proj.bias.size() ? Eigen::RowVectorXf(in_proj.bias.tail(2 * w)) : Eigen::RowVectorXf()};
-  const RowMatrixF q = q_proj(x), kv = kv_proj(memory);
+  // in_proj rows [0, W) project queries, [W, 3W) keys and values: products over those row blocks,
+  // no copy of the weights.
+  RowMatrixF q = x * in_proj.weight.topRows(w).transpose();
+  RowMatrixF kv = memory * in_proj.weight.bottomRows(2 * w).transpose();
+  if (in_proj.bias.size() > 0) {
+    q.rowwise() += in_proj.bias.head(w);
+    kv.rowwise() += in_proj.bias.tail(2 * w);
+  }
   return attend(*this, q, kv.leftCols(w), kv.rightCols(w), -1);
 }
 
