@@ -34,7 +34,8 @@ Backbone Backbone::load(const WeightReader& r, const BackboneConfig& dims) {
   if (c.object_dim > 0) b.object_proj_ = r.linear("object_proj", c.object_dim, w);
   const nn::Linear traj = r.linear("traj_proj", c.dof, w);
   const nn::MultiHeadAttention fusion = r.attention("fusion", w, c.heads);
-  b.fusion_q_ = {fusion.in_proj.weight.topRows(w), fusion.in_proj.bias.head(w)};
+  b.fusion_q_.weight = fusion.in_proj.weight.topRows(w);
+  b.fusion_q_.bias = fusion.in_proj.bias.head(w);
   // kv = W_kv (W_t x + b_t) + b_kv = (W_kv W_t) x + (W_kv b_t + b_kv)
   const RowMatrixF w_kv = fusion.in_proj.weight.bottomRows(2 * w);
   b.fusion_kv_.weight = w_kv * traj.weight;

@@ -19,9 +19,17 @@ using RowMatrixF = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::R
 
 namespace nn {
 
+// How a file stored a weight: float32, or the raw bits of IEEE half / bfloat16.
+enum class HalfFormat { none, f16, bf16 };
+
 struct Linear {
   RowMatrixF weight;      // (out, in), as nn.Linear stores it
   Eigen::RowVectorXf bias;  // (out) or empty (no bias)
+  // When the file stored the weight in 16 bits: those bits, (out, in) row-major. Products over few
+  // rows read them (half the bytes of `weight`, converted exactly, so the same values). They must
+  // mirror `weight`: code that changes `weight` after loading clears them.
+  std::vector<std::uint16_t> weight_half;
+  HalfFormat half_format = HalfFormat::none;
   int in() const { return static_cast<int>(weight.cols()); }
   int out() const { return static_cast<int>(weight.rows()); }
   // y (rows, out) = x (rows, in) W^T + b.

@@ -34,7 +34,9 @@ RowMatrixF DilatedConv1d::operator()(const Eigen::Ref<const RowMatrixF>& x) cons
       const Eigen::Index src = r - conv.padding + static_cast<Eigen::Index>(j) * dilation;
       if (src >= 0 && src < t) cols.row(r).segment(j * in, in) = x.row(src);
     }
-  const nn::Linear gemm{conv.weight, conv.bias};
+  nn::Linear gemm;
+  gemm.weight = conv.weight;
+  gemm.bias = conv.bias;
   return gemm(cols);
 }
 

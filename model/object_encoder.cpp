@@ -62,6 +62,8 @@ nn::Linear folded_layer(const WeightReader& w, int in, int out, float eps) {
     bias[o] = static_cast<float>(s * (b - mean[o]) + beta[o]);
   }
   lin.bias = bias;
+  lin.weight_half.clear();  // the folded weight is no longer the file's
+  lin.half_format = nn::HalfFormat::none;
   return lin;
 }
 

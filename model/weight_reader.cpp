@@ -2,6 +2,7 @@
 #include "model/weight_reader.hpp"
 
 #include <cstdlib>
+#include <cstring>
 
 namespace unihm {
 
@@ -22,10 +23,22 @@ Eigen::RowVectorXf WeightReader::vector(const std::string& name, int size) const
   return Eigen::Map<const Eigen::RowVectorXf>(v.data(), info.shape[0]);
 }
 
+namespace {
+// The raw 16-bit values of an F16 / BF16 tensor (already shape-checked), for nn::Linear::weight_half.
+void keep_half_bits(const SafetensorsFile& file, const std::string& name, nn::Linear& l) {
+  const TensorInfo& info = file.info(name);
+  if (info.dtype != SafeDType::F16 && info.dtype != SafeDType::BF16) return;
+  l.half_format = info.dtype == SafeDType::F16 ? nn::HalfFormat::f16 : nn::HalfFormat::bf16;
+  l.weight_half.resize(static_cast<std::size_t>(info.numel()));
+  std::memcpy(l.weight_half.data(), file.bytes(name), l.weight_half.size() * sizeof(std::uint16_t));  // little-endian host
+}
+}  // namespace
+
 nn::Linear WeightReader::linear(const std::string& name, int in, int out, bool bias) const {
   nn::Linear l;
   l.weight = matrix(name + ".weight", out, in);
   if (bias) l.bias = vector(name + ".bias", static_cast<int>(l.weight.rows()));
+  keep_half_bits(file_, prefix_ + name + ".weight", l);
   return l;
 }
 
@@ -52,6 +65,7 @@ nn::MultiHeadAttention WeightReader::attention(const std::string& name, int widt
   nn::MultiHeadAttention a;
   a.in_proj.weight = matrix(name + ".in_proj_weight", 3 * width, width);
   a.in_proj.bias = vector(name + ".in_proj_bias", 3 * width);
+  keep_half_bits(file_, prefix_ + name + ".in_proj_weight", a.in_proj);
   a.out_proj = linear(name + ".out_proj", width, width);
   a.heads = heads;
   return a;

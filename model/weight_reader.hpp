@@ -20,7 +20,8 @@ class WeightReader {
   RowMatrixF matrix(const std::string& name, int rows, int cols) const;  // -1 = any extent
   Eigen::RowVectorXf vector(const std::string& name, int size) const;
   std::vector<float> values(const std::string& name, const std::vector<std::int64_t>& shape) const;
-  nn::Linear linear(const std::string& name, int in, int out, bool bias = true) const;  // name.weight/.bias
+  // name.weight/.bias; a 16-bit stored weight also keeps its bits (nn::Linear::weight_half).
+  nn::Linear linear(const std::string& name, int in, int out, bool bias = true) const;
   nn::LayerNorm layer_norm(const std::string& name, int dim, float eps = 1e-5f) const;
   nn::Conv1d conv1d(const std::string& name, int in, int out, int kernel, int stride, int padding,
                     bool bias = true) const;

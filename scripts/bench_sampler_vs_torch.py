@@ -10,6 +10,7 @@ ms per sample with the breakdown (text, backbone, denoiser, decoder) and the rat
 Threads: OMP_NUM_THREADS=n for the C++ (the script re-executes itself to set it before the import) and
 torch.set_num_threads(n).
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --threads 2
+  /usr/bin/python3 scripts/bench_sampler_vs_torch.py --threads 2 --half   (matrices stored as float16)
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --write-weights /tmp/paper.safetensors  (for bench_sampler)
 """
 import argparse
@@ -44,10 +45,16 @@ def write_merges(path):
     pathlib.Path(path).write_text("#version: 0.2\n" + "".join(f"{a} {b}\n" for a, b in merges))
 
 
-def write_weights(path, text, bpe_path):
+def write_weights(path, text, bpe_path, half=False):
     from model.reference.unihm import UniHM
     model = UniHM.from_config(paper_config(text, bpe_path), seed=0)
-    model.export(str(path))
+    if not half:
+        model.export(str(path))
+        return model
+    from reference.safetensors_io import save_file
+    import numpy as np
+    tensors, meta = model.export_tensors()  # matrices as float16, as the trained checkpoints store them
+    save_file({k: (v.astype(np.float16) if v.ndim >= 2 else v) for k, v in tensors.items()}, str(path), meta)
     return model
 
 
@@ -61,6 +68,9 @@ def main():
     ap.add_argument("--bpe", help="merges file for a CLIP checkpoint (else a synthetic one is written)")
     ap.add_argument("--write-weights", metavar="FILE", help="only write a paper-size file (and FILE.bpe) and exit")
     ap.add_argument("--skip-torch", action="store_true", help="time the C++ sampler only")
+    ap.add_argument("--half", action="store_true",
+                    help="store the random matrices as float16 (both sides then compute with those values; the C++ "
+                         "products read the 16-bit weights, half the bytes)")
     args = ap.parse_args()
     if os.environ.get("OMP_NUM_THREADS") != str(args.threads):
         os.environ["OMP_NUM_THREADS"] = str(args.threads)
@@ -71,7 +81,7 @@ def main():
     if args.write_weights:
         bpe = args.write_weights + ".bpe"
         write_merges(bpe)
-        write_weights(args.write_weights, args.text, bpe)
+        write_weights(args.write_weights, args.text, bpe, args.half)
         print(f"wrote {args.write_weights} (text: {args.text}; merges {bpe})")
         return
     tmp = tempfile.mkdtemp(prefix="unihm_bench_sampler_") if not (args.bpe and args.weights) else None
@@ -81,7 +91,7 @@ def main():
     path = args.weights or os.path.join(tmp, "paper.safetensors")
     if not args.weights:
         t0 = time.perf_counter()
-        write_weights(path, args.text, bpe)
+        write_weights(path, args.text, bpe, args.half)
         print(f"wrote a paper-size random-weight file ({os.path.getsize(path) / 2 ** 20:.0f} MiB, text: {args.text}) "
               f"in {time.perf_counter() - t0:.1f} s")
     build = pathlib.Path(os.environ.get("UNIHM_BUILD_DIR", ROOT / "build"))

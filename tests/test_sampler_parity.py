@@ -153,6 +153,29 @@ def test_object_scene_and_waypoints_match_twin(hoi):
     assert np.abs(plain["trajectory"] - both["trajectory"]).max() > 1e-3  # the conditions are read
 
 
+def test_float16_file_matches_twin(tmp_path):
+    """Matrices stored as F16 (as the trained checkpoints are): the C++ products read the 16-bit weights
+    directly (AVX-512 builds) and must equal the twin, which reads the same values as float32."""
+    from reference.safetensors_io import load_file, save_file
+    f32 = tmp_path / "f32.safetensors"
+    twin.UniHM.from_config(HOI, seed=12).export(str(f32))
+    tensors, meta = load_file(str(f32))
+    half = {k: (v.astype(np.float16) if v.ndim >= 2 else v) for k, v in tensors.items()}
+    assert sum(v.dtype == np.float16 for v in half.values()) > 20
+    path = tmp_path / "f16.safetensors"
+    save_file(half, str(path), meta)
+    model, sampler = twin.UniHM.from_file(str(path)), ue.Sampler(str(path))
+    points = np.random.default_rng(2).normal(0, 0.2, (128, 3)).astype(np.float32)
+    for kwargs in ({}, {"object_points": points}):
+        ref = model.sample("a person lifts the box", frames=70, seed=4, **kwargs)
+        got = sampler.sample("a person lifts the box", seed=4, frames=70, **kwargs)
+        compare(ref, got, 12)
+    # the rounding to float16 changed the network: the file really holds other weights than f32's
+    full = ue.Sampler(str(f32)).sample("a person lifts the box", seed=4, frames=70)
+    assert np.abs(full["trajectory"] - ue.Sampler(str(path)).sample("a person lifts the box", seed=4,
+                                                                     frames=70)["trajectory"]).max() > 1e-6
+
+
 def test_missing_components_are_refused(small):
     _, sampler = small
     with pytest.raises(ValueError, match="no object encoder"):
