@@ -67,7 +67,9 @@ file(GLOB UNIHM_CLI_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/evaluator/cli/*.
 add_executable(unihm-eval ${UNIHM_CLI_SRC})
 target_link_libraries(unihm-eval PRIVATE unihm_baselines CLI11::CLI11)
 target_compile_definitions(unihm-eval PRIVATE
-  UNIHM_EMBEDDED_SAMPLER="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic.safetensors")
+  UNIHM_EMBEDDED_SAMPLER="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic.safetensors"
+  UNIHM_EMBEDDED_SAMPLER_HOI="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic_hoi.safetensors"
+  UNIHM_EMBEDDED_SAMPLER_SCENE="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic_scene.safetensors")
 
 if(UNIHM_BUILD_PYTHON)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's python, the one that sees numpy")

@@ -68,3 +68,37 @@ def test_scene_orderings(demo):
     assert mean(through, "collision_scene") > mean(gt, "collision_scene")
     assert mean(through, "collision_scene_frames") > mean(gt, "collision_scene_frames") + 0.15
     assert mean(gt, "fid") < mean(r["random motion (train)"], "fid")
+
+
+def test_hoi_unihm_row(demo):
+    """The HOI checkpoint's samples, scored with their own object trajectories. Measured with these demo
+    settings (110 test sequences, 2 replications): contact ratio 0.985 (object left behind 0.506),
+    R-precision top-3 0.526 (random motion 0.125), MM Dist 5.95 (random 10.34), FID 20.4 (ground truth
+    0.0; the chunk-boundary jitter of the small checkpoint, as in Table I), collision 0.71 (ground truth
+    0.002), foot sliding 21.5 (ground truth 0.49)."""
+    d, out = demo
+    assert "UniHM (built-in)" in out[out.index("Table II"):out.index("Table III")]
+    r = rows(d / "demo_hoi.json")
+    u, gt = r["UniHM (built-in)"], r["ground truth"]
+    assert mean(u, "contact_ratio") > mean(r["object left behind"], "contact_ratio") + 0.3
+    assert mean(u, "r_precision_top3") > mean(r["random motion (train)"], "r_precision_top3") + 0.25
+    assert mean(u, "matching_score") < mean(r["random motion (train)"], "matching_score") - 2.0
+    assert mean(u, "fid") > mean(gt, "fid")  # not ground truth
+    assert mean(u, "collision_object") > mean(gt, "collision_object")
+
+
+def test_scene_unihm_row(demo):
+    """The scene checkpoint's walks in each test motion's room. Measured with these demo settings (104
+    test sequences, 2 replications): colliding frames 0.146 (paths through obstacles 0.359, ground truth
+    0), collision 0.014 (through 0.070), FID 11.4 (through 98.6, ground truth 0.0), MM Dist 4.75 (through
+    9.66); R-precision top-3 0.130 (random 0.068, ground truth 0.188: too close to assert), foot sliding
+    28.0 (ground truth 1.8: the chunk-boundary jumps of the small checkpoint)."""
+    d, out = demo
+    assert "UniHM (built-in)" in out[out.index("Table III"):]
+    r = rows(d / "demo_scene.json")
+    u, gt, through = r["UniHM (built-in)"], r["ground truth"], r["paths through obstacles"]
+    assert mean(u, "collision_scene_frames") < mean(through, "collision_scene_frames") - 0.1
+    assert mean(u, "collision_scene") < 0.5 * mean(through, "collision_scene")
+    assert mean(u, "fid") < 0.5 * mean(through, "fid")
+    assert mean(u, "matching_score") < mean(through, "matching_score") - 2.0
+    assert mean(u, "collision_scene_frames") > mean(gt, "collision_scene_frames")  # not ground truth

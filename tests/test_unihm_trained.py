@@ -156,3 +156,170 @@ def test_sampled_body_pose_follows_the_text(raw_samples, test_split):
     assert m["unihm pose"]["r_precision_top3"] > 0.5
     assert m["unihm pose"]["r_precision_top3"] > m["text-blind pose"]["r_precision_top3"] + 0.2
     assert m["unihm pose"]["fid"] < 0.5 * m["text-blind pose"]["fid"]
+
+
+# ------------------------------------------------------------------ human-object and scene checkpoints
+# model/weights/unihm_synthetic_{hoi,scene}.safetensors (tools/train_unihm.py --task hoi / scene), sampled
+# like the demo's Tables II / III rows: each held-out test motion's first caption and length, with its
+# object's surface points (from the mesh, in the object frame) or its room's occupancy grid.
+HOI_WEIGHTS = ROOT / "model" / "weights" / "unihm_synthetic_hoi.safetensors"
+SCENE_WEIGHTS = ROOT / "model" / "weights" / "unihm_synthetic_scene.safetensors"
+COND_PROMPTS = 40  # eight of each HOI action (motion i has action i mod 5), ten walks per room
+
+
+def rotation_matrices(rotvec):
+    """(T, 3) axis-angle -> (T, 3, 3) (Rodrigues, written out here)."""
+    a = np.linalg.norm(rotvec, axis=-1, keepdims=True)
+    k = np.where(a > 1e-12, rotvec / np.maximum(a, 1e-12), 0.0)
+    K = np.zeros(rotvec.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
+    K = K - np.swapaxes(K, -1, -2)
+    s, c = np.sin(a)[..., None], np.cos(a)[..., None]
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def hand_points(joints):
+    """(T, 2, 3) proxy hand points: the wrist pushed 9 cm along elbow -> wrist (hoi_body.hpp kHandOffset)."""
+    elbow, wrist = joints[:, [18, 19]], joints[:, [20, 21]]
+    d = wrist - elbow
+    return wrist + 0.09 * d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def hand_object_gap(joints, points, rot, trans):
+    """Mean over frames of the nearer hand's distance (m) to the object's surface points placed at
+    world = R p + t in every frame."""
+    world = np.einsum("tij,pj->tpi", rot, points) + trans[:, None, :]
+    d = np.linalg.norm(hand_points(joints)[:, :, None, :] - world[:, None, :, :], axis=-1).min(axis=2)
+    return float(d.min(axis=1).mean())
+
+
+@pytest.fixture(scope="module")
+def hoi_bench():
+    return unihm_eval.make_hoi_smpl_set(train_motions=5, test_motions=COND_PROMPTS, seed=2024)
+
+
+@pytest.fixture(scope="module")
+def hoi_samples(hoi_bench):
+    if not HOI_WEIGHTS.exists():
+        pytest.fail(f"{HOI_WEIGHTS} is missing: train it with tools/train_unihm.py --task hoi")
+    s = unihm_eval.Sampler(HOI_WEIGHTS)
+    test = hoi_bench["test"]
+    names = [str(n) for n in test["object_name"]]
+    return s, [s.sample(str(test["texts"][i][0]), seed=i, frames=int(test["lengths"][i]),
+                        object_points=hoi_bench["object_points"][names[i]]) for i in range(COND_PROMPTS)]
+
+
+def test_hoi_checkpoint_settings(hoi_samples):
+    c = hoi_samples[0].config
+    assert c["dof"] == 12 and c["has_object"] and not c["has_scene"] and c["fps"] == 30
+    assert c["metadata"]["object.num_points"] == "512"
+    assert json.loads(c["metadata"]["training.args"])["task"] == "hoi"
+    assert HOI_WEIGHTS.stat().st_size < 9e6
+
+
+def test_hoi_objects_stay_in_the_hands(hoi_samples, hoi_bench):
+    """The sampled object follows the sampled hands: the nearer hand's mean distance to the sampled
+    object's surface is far below the same bodies with another sample's object trajectory (the object
+    condition and the joint 12-DoF chunks are learned, not a generic walk)."""
+    _, samples = hoi_samples
+    names = [str(n) for n in hoi_bench["test"]["object_name"]]
+    pts = hoi_bench["object_points"]
+    ours, shuffled = [], []
+    for i, s in enumerate(samples):
+        j = (i + 7) % COND_PROMPTS  # another action's object trajectory (7 is not a multiple of 5)
+        ours.append(hand_object_gap(s["joints"], pts[names[i]], rotation_matrices(s["object_rot"]), s["object_trans"]))
+        o = samples[j]
+        shuffled.append(hand_object_gap(s["joints"], pts[names[i]], rotation_matrices(o["object_rot"]),
+                                        o["object_trans"]))
+    test = hoi_bench["test"]
+    gt = [hand_object_gap(test["joints"][i], pts[names[i]], test["object_rot"][i], test["object_trans"][i])
+          for i in range(COND_PROMPTS)]
+    print({"unihm": np.median(ours), "shuffled": np.median(shuffled), "ground truth": np.median(gt)})
+    # measured (median over 40 samples): unihm 0.057 m, shuffled 0.93 m, ground truth 0.048 m
+    assert np.median(ours) < 0.5 * np.median(shuffled)
+    assert np.median(ours) < 0.15
+
+
+@pytest.fixture(scope="module")
+def scene_bench():
+    return unihm_eval.make_scene_smpl_set(train_motions=5, test_motions=COND_PROMPTS, seed=2024)
+
+
+@pytest.fixture(scope="module")
+def scene_samples(scene_bench):
+    if not SCENE_WEIGHTS.exists():
+        pytest.fail(f"{SCENE_WEIGHTS} is missing: train it with tools/train_unihm.py --task scene")
+    s = unihm_eval.Sampler(SCENE_WEIGHTS)
+    test = scene_bench["test"]
+    rooms = scene_bench["scenes"]
+    return s, [s.sample(str(test["texts"][i][0]), seed=i, frames=int(test["lengths"][i]),
+                        scene=rooms[str(test["scene_name"][i])]["occupancy"]) for i in range(COND_PROMPTS)]
+
+
+def colliding_frames(joints, room):
+    """Fraction of frames with a joint in an occupied voxel (outside the grid counts as free)."""
+    occ, lo, v = room["occupancy"], np.asarray(room["min"], np.float64), float(room["voxel_size"])
+    idx = np.floor((joints - lo) / v).astype(np.int64)
+    inside = np.all((idx >= 0) & (idx < np.array(occ.shape)), axis=-1)
+    hit = np.zeros(inside.shape, bool)
+    ii = idx[inside]
+    hit[inside] = occ[ii[:, 0], ii[:, 1], ii[:, 2]] != 0
+    return float(hit.any(axis=-1).mean())
+
+
+def test_scene_checkpoint_settings(scene_samples):
+    c = scene_samples[0].config
+    assert c["dof"] == 6 and c["has_scene"] and not c["has_object"] and c["fps"] == 30
+    assert json.loads(c["metadata"]["training.args"])["task"] == "scene"
+    assert SCENE_WEIGHTS.stat().st_size < 9e6
+
+
+def test_scene_walks_avoid_the_furniture(scene_samples, scene_bench):
+    """Sampled walks collide with the room far less than the same walks' straight paths through the
+    central obstacle (the demo's 'paths through obstacles' row), and cross the room as the captions say."""
+    _, samples = scene_samples
+    test, through, rooms = scene_bench["test"], scene_bench["test_through"], scene_bench["scenes"]
+    names = [str(n) for n in test["scene_name"]]
+    ours = [colliding_frames(s["joints"], rooms[names[i]]) for i, s in enumerate(samples)]
+    straight = [colliding_frames(through["joints"][i], rooms[names[i]]) for i in range(COND_PROMPTS)]
+    gt = [colliding_frames(test["joints"][i], rooms[names[i]]) for i in range(COND_PROMPTS)]
+    travel = [float(np.linalg.norm(s["joints"][-1, 0, [0, 2]] - s["joints"][0, 0, [0, 2]])) for s in samples]
+    print({"unihm": np.mean(ours), "through": np.mean(straight), "ground truth": np.mean(gt),
+           "travel": np.median(travel)})
+    # measured (mean over 40 walks): unihm 0.094, through 0.333, ground truth 0.0; median pelvis travel
+    # 3.31 m (the walks go 2.8-4 m from start to goal). Not asserted: a human pace; the sampled root
+    # jumps ~0.25 m where 8-frame chunks meet (pelvis speed 7.4 m/s at chunk boundaries, 1.5 m/s inside)
+    assert np.mean(ours) < 0.5 * np.mean(straight)
+    assert np.median(travel) > 1.5
+
+
+def test_cli_samples_the_conditioned_checkpoints(cli, tmp_path, hoi_bench, scene_bench, hoi_samples, scene_samples):
+    """`unihm-eval sample --object mesh.obj` / `--scene grid.npy` load the checkpoints and write motion
+    sets with the object trajectory / scene name; with --seed 0 the CLI draws the same surface points as
+    training did (points_seed 0), so its first sample equals the Python sampler's."""
+    import subprocess
+    test = hoi_bench["test"]
+    name = str(test["object_name"][0])
+    mesh = hoi_bench["objects"][name]
+    obj = tmp_path / f"{name}.obj"
+    obj.write_text("".join(f"v {x!r} {y!r} {z!r}\n" for x, y, z in mesh["vertices"].astype(np.float64)) +
+                   "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in mesh["faces"]))
+    (tmp_path / "hoi.txt").write_text(f"{int(test['lengths'][0])}|{test['texts'][0][0]}\n")
+    r = subprocess.run([cli, "sample", "--weights", str(HOI_WEIGHTS), "--texts", str(tmp_path / "hoi.txt"),
+                        "--object", str(obj), "--seed", "0", "--out", str(tmp_path / "hoi.npz")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    z = np.load(tmp_path / "hoi.npz")
+    assert str(z["object_name"][0]) == name and z["object_rot"].shape[-2:] == (3, 3)
+    np.testing.assert_allclose(z["object_trans"][0], hoi_samples[1][0]["object_trans"], atol=1e-5)
+
+    room = str(scene_bench["test"]["scene_name"][0])
+    np.save(tmp_path / f"{room}.npy", scene_bench["scenes"][room]["occupancy"].astype(bool))
+    (tmp_path / "scene.txt").write_text(f"150|{scene_bench['test']['texts'][0][0]}\n")
+    r = subprocess.run([cli, "sample", "--weights", str(SCENE_WEIGHTS), "--texts", str(tmp_path / "scene.txt"),
+                        "--scene", str(tmp_path / f"{room}.npy"), "--seed", "0", "--out", str(tmp_path / "sc.npz")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    z = np.load(tmp_path / "sc.npz")
+    assert str(z["scene_name"][0]) == room
+    np.testing.assert_allclose(z["joints"][0], scene_samples[1][0]["joints"], atol=1e-5)

@@ -172,6 +172,12 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("--unihm", o->unihm,
                   "weights of the 'UniHM (built-in)' row of Table I (sampled for every test prompt; '' for no row)")
       ->capture_default_str();
+  cmd->add_option("--unihm-hoi", o->physical.unihm_hoi,
+                  "weights of the 'UniHM (built-in)' row of Table II (object-conditioned; '' for no row)")
+      ->capture_default_str();
+  cmd->add_option("--unihm-scene", o->physical.unihm_scene,
+                  "weights of the 'UniHM (built-in)' row of Table III (scene-conditioned; '' for no row)")
+      ->capture_default_str();
   cmd->add_flag("--export-only", o->export_only, "write the sets (--export DIR) and stop, without scoring");
   cmd->add_flag("--no-hoi", [o](std::int64_t) { o->physical.hoi = false; }, "skip Table II (Text-to-HOI)");
   cmd->add_flag("--no-scene", [o](std::int64_t) { o->physical.scene = false; }, "skip Table III (in-scene)");

@@ -1,8 +1,8 @@
 // Tables II and III of `unihm-eval demo` (demo_physical.hpp). Rows, Table II: ground truth, GT +
 // joint noise, the object left behind (hands leave it), the object pushed into the body, caption
-// retrieval and random training motions (each with its own object and poses). Table III: ground
-// truth, GT + noise, the same walks on straight paths through the central obstacle, caption
-// retrieval, random. Meshes and grids are written to the export folder, or to a temporary folder
+// retrieval and random training motions (each with its own object and poses), UniHM (built-in).
+// Table III: ground truth, GT + noise, the same walks on straight paths through the central
+// obstacle, caption retrieval, random, UniHM (built-in). Meshes and grids are written to the export folder, or to a temporary folder
 // removed afterwards, because the physical driver reads them from folders as `score` does.
 #include "evaluator/cli/demo_physical.hpp"
 
@@ -11,12 +11,16 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <optional>
 
 #include "evaluator/cli/progress.hpp"
 #include "evaluator/feature_extractor.hpp"
 #include "evaluator/physical_scoring.hpp"
 #include "evaluator/results_json.hpp"
 #include "evaluator/synthetic/benchmark.hpp"
+#include "evaluator/unihm_sampling.hpp"
+#include "model/sampler.hpp"
 #include "reports/paper_table.hpp"
 #include "reports/results_reader.hpp"
 
@@ -30,6 +34,61 @@ struct Row {
   MotionSet motions;
 };
 
+// The checkpoint at `path`, or none ("" = no row; a missing file: a warning, no row).
+std::optional<Sampler> load_sampler(const std::string& path, const char* table) {
+  if (path.empty()) return std::nullopt;
+  if (!fs::exists(path)) {
+    fmt::print(stderr, "unihm-eval: warning: {} not found: no 'UniHM (built-in)' row in {}\n", path, table);
+    return std::nullopt;
+  }
+  return Sampler::load(path);
+}
+
+// One sample per test motion (its first caption, its length, its condition), the motions' captions
+// and condition names kept; sample i keys its own noise.
+// info: placeholder names that make motion_set_from_samples write the object / scene keys.
+MotionSet sample_rows(const Sampler& sampler, const MotionSet& test, std::vector<SampleRequest> requests,
+                      const char* name_key, const SampledSetInfo& info, std::uint64_t seed) {
+  const std::vector<std::string> texts = test.first_texts();
+  for (std::int64_t i = 0; i < test.num_motions; ++i) {
+    requests[i].text = texts[i];
+    requests[i].frames = static_cast<int>(test.lengths[i]);
+  }
+  SampleOptions options;
+  options.seed = seed;
+  MotionSet set = motion_set_from_samples(sampler.sample_many(requests, options), texts, sampler.model(), info);
+  set.extras[name_key] = test.extras.at(name_key);  // each motion's own object / room
+  set.texts = test.texts;
+  set.texts_flat = test.texts_flat;
+  set.source = "synthetic:unihm_builtin";
+  return set;
+}
+
+// HOI: the object's surface points (object.num_points, from its mesh, seed 0: as the checkpoint was
+// trained) in its own frame; the sampled object trajectory is the row's object_trans / object_rot.
+MotionSet sample_hoi_unihm(const Sampler& sampler, const HoiBenchmark& b, std::uint64_t seed) {
+  if (!sampler.model().object) throw std::invalid_argument("the HOI checkpoint has no object encoder");
+  const ObjectEncoder& encoder = *sampler.model().object;
+  std::map<std::string, Eigen::RowVectorXf> latent;  // each object encoded once
+  for (const auto& [name, mesh] : b.objects)
+    latent.emplace(name, encoder.encode(sample_surface_points(mesh, encoder.config().num_points, 0)));
+  const std::vector<std::string> names = b.test.extras.at("object_name").to_strings();
+  std::vector<SampleRequest> requests(names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) requests[i].object_latent = latent.at(names[i]);
+  return sample_rows(sampler, b.test, std::move(requests), "object_name", {"object", ""}, seed);
+}
+
+MotionSet sample_scene_unihm(const Sampler& sampler, const SceneBenchmark& b, std::uint64_t seed) {
+  if (!sampler.model().scene) throw std::invalid_argument("the scene checkpoint has no scene encoder");
+  std::map<std::string, Eigen::RowVectorXf> latent;  // each room encoded once
+  for (const auto& [name, g] : b.scenes)
+    latent.emplace(name, sampler.model().scene->encode(VoxelGridView{g.data.data(), g.dims[0], g.dims[1], g.dims[2]}));
+  const std::vector<std::string> names = b.test.extras.at("scene_name").to_strings();
+  std::vector<SampleRequest> requests(names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) requests[i].scene_latent = latent.at(names[i]);
+  return sample_rows(sampler, b.test, std::move(requests), "scene_name", {"", "scene"}, seed);
+}
+
 std::vector<Row> hoi_rows(const HoiBenchmark& b, const DemoPhysicalOptions& o, std::uint64_t seed) {
   std::vector<Row> rows;
   rows.push_back({fmt::format("GT + noise {} cm", o.noise_cm), fmt::format("noise_{}cm", o.noise_cm),
@@ -39,6 +98,8 @@ std::vector<Row> hoi_rows(const HoiBenchmark& b, const DemoPhysicalOptions& o, s
                   object_into_body(b.test, o.into_body_m)});
   rows.push_back({"caption retrieval (train)", "caption_retrieval", caption_retrieval_baseline(b.train, b.test)});
   rows.push_back({"random motion (train)", "random_motion", random_motion_baseline(b.train, b.test, seed + 320)});
+  if (const auto sampler = load_sampler(o.unihm_hoi, "Table II"))
+    rows.push_back({"UniHM (built-in)", "unihm_builtin", sample_hoi_unihm(*sampler, b, seed + 330)});
   return rows;
 }
 
@@ -49,6 +110,8 @@ std::vector<Row> scene_rows(const SceneBenchmark& b, const DemoPhysicalOptions& 
   rows.push_back({"paths through obstacles", "through_obstacles", b.test_through});
   rows.push_back({"caption retrieval (train)", "caption_retrieval", caption_retrieval_baseline(b.train, b.test)});
   rows.push_back({"random motion (train)", "random_motion", random_motion_baseline(b.train, b.test, seed + 420)});
+  if (const auto sampler = load_sampler(o.unihm_scene, "Table III"))
+    rows.push_back({"UniHM (built-in)", "unihm_builtin", sample_scene_unihm(*sampler, b, seed + 430)});
   return rows;
 }
 
@@ -134,6 +197,16 @@ std::string out_path(const std::string& stem, const char* suffix) {
 }
 
 }  // namespace
+
+// Overridable like the HOI evaluator (an empty variable: no UniHM row).
+std::string embedded_hoi_sampler_path() {
+  if (const char* env = std::getenv("UNIHM_EMBEDDED_SAMPLER_HOI")) return env;
+  return UNIHM_EMBEDDED_SAMPLER_HOI;
+}
+std::string embedded_scene_sampler_path() {
+  if (const char* env = std::getenv("UNIHM_EMBEDDED_SAMPLER_SCENE")) return env;
+  return UNIHM_EMBEDDED_SAMPLER_SCENE;
+}
 
 std::string embedded_hoi_evaluator_path() {
   if (const char* env = std::getenv("UNIHM_EMBEDDED_HOI_EVALUATOR")) return env;

@@ -1,7 +1,8 @@
 #pragma once
 // The demo's Text-to-HOI (Table II) and in-scene (Table III) parts: the synthetic HOI and scene
-// benchmarks, their ground-truth perturbations and baselines, scored with the embedding metrics
-// and the physical metrics, printed in the paper layouts and written as results JSON.
+// benchmarks, their ground-truth perturbations and baselines, and the built-in UniHM checkpoints'
+// samples, scored with the embedding metrics and the physical metrics, printed in the paper layouts
+// and written as results JSON.
 #include <string>
 #include <vector>
 
@@ -9,6 +10,12 @@
 #include "evaluator/synthetic/hoi_benchmark.hpp"
 
 namespace unihm::cli {
+
+// The built-in UniHM checkpoints of Tables II / III (model/weights/unihm_synthetic_{hoi,scene}.safetensors,
+// trained by tools/train_unihm.py --task hoi / scene); environment variables UNIHM_EMBEDDED_SAMPLER_HOI /
+// UNIHM_EMBEDDED_SAMPLER_SCENE override them (empty: no row).
+std::string embedded_hoi_sampler_path();
+std::string embedded_scene_sampler_path();
 
 struct DemoPhysicalOptions {
   bool hoi = true, scene = true;
@@ -22,6 +29,9 @@ struct DemoPhysicalOptions {
   int proxy_points = 8;  // proxy body points per capsule (the score verb's default is 64): keeps the demo quick
   int decimals = 3;
   bool quiet = false;
+  // 'UniHM (built-in)' rows: one sample per test motion; "" = no row (a missing file warns, no row).
+  std::string unihm_hoi = embedded_hoi_sampler_path();
+  std::string unihm_scene = embedded_scene_sampler_path();
 };
 
 // The synthetic HOI evaluator beside the embedded text-to-motion one.
