@@ -7,6 +7,7 @@
 #include "model/few_rows_linear.hpp"
 
 #include <algorithm>
+#include <type_traits>
 #include <stdexcept>
 #include <string>
 
@@ -24,46 +25,68 @@ constexpr Eigen::Index kBlock = 64;        // output columns per task, never thr
 // per sample, measured); on an oversubscribed machine spinning barriers make any split slow.
 constexpr double kParallelWork = 2.0e5;
 
+#if !defined(__AVX512F__)
 // Columns [c0, c0 + n) of y = x W^T from float32 weights (Eigen's matrix-vector product per row).
 void float_block(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eigen::Index c0, Eigen::Index n,
                  RowMatrixF& y) {
   const auto w = l.weight.middleRows(c0, n);
   for (Eigen::Index r = 0; r < x.rows(); ++r) y.row(r).segment(c0, n).noalias() = (w * x.row(r).transpose()).transpose();
 }
+#endif
 
 #if defined(__AVX512F__)
-// 16 weights from their 16-bit bits, exactly (half -> float and bfloat16 -> float lose nothing).
+// 16 weights of row-major storage T (float, or the 16-bit bits of F16 / BF16), as floats, exactly.
 template <nn::HalfFormat F>
-__m512 load16(const std::uint16_t* p, __mmask16 mask) {
+__m512 load16(const void* p, __mmask16 mask) {
+  if constexpr (F == nn::HalfFormat::none) return _mm512_maskz_loadu_ps(mask, p);
   const __m256i bits = _mm256_maskz_loadu_epi16(mask, p);
   if constexpr (F == nn::HalfFormat::f16) return _mm512_cvtph_ps(bits);
   return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(bits), 16));
 }
 
-// Columns [c0, c0 + n) of y = x W^T from the 16-bit weights, 4 columns at a time (8 independent
-// accumulators for 2 rows); per column a fixed summation order, so results never depend on threads.
-template <nn::HalfFormat F>
-void half_block(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eigen::Index c0, Eigen::Index n,
+// Columns [c0, c0 + n) of y = x W^T for R rows, 4 columns at a time: 4 R accumulators that the
+// compile-time bounds keep in registers. Per column a fixed summation order (16 lanes, then a fixed
+// shuffle tree), so results never depend on the thread count.
+template <nn::HalfFormat F, int R>
+void simd_block(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eigen::Index c0, Eigen::Index n,
                 RowMatrixF& y) {
-  const Eigen::Index k = l.weight.cols(), rows = x.rows(), tail = k % 16;
+  using T = std::conditional_t<F == nn::HalfFormat::none, float, std::uint16_t>;
+  const T* w = nullptr;
+  if constexpr (F == nn::HalfFormat::none) w = l.weight.data();
+  else w = l.weight_half.data();
+  const Eigen::Index k = l.weight.cols(), tail = k % 16;
   const __mmask16 tail_mask = static_cast<__mmask16>((1u << tail) - 1u);
-  Eigen::Index c = c0;
-  for (; c < c0 + n; c += 4) {
+  const float* xr[R];
+  for (int r = 0; r < R; ++r) xr[r] = x.data() + r * x.outerStride();
+  for (Eigen::Index c = c0; c < c0 + n; c += 4) {
     const int cols = static_cast<int>(std::min<Eigen::Index>(4, c0 + n - c));
-    __m512 acc[4][kMaxRows];
-    for (auto& col : acc)
-      for (auto& a : col) a = _mm512_setzero_ps();
+    const T* wc[4];
+    for (int q = 0; q < 4; ++q) wc[q] = w + (c + std::min(q, cols - 1)) * k;  // short tail: repeat a column
+    __m512 acc[4][R];
+    for (int q = 0; q < 4; ++q)
+      for (int r = 0; r < R; ++r) acc[q][r] = _mm512_setzero_ps();
     for (Eigen::Index j = 0; j < k; j += 16) {
       const __mmask16 mask = j + 16 <= k ? static_cast<__mmask16>(0xFFFF) : tail_mask;
-      __m512 xv[kMaxRows];
-      for (Eigen::Index r = 0; r < rows; ++r) xv[r] = _mm512_maskz_loadu_ps(mask, x.data() + r * x.outerStride() + j);
-      for (int q = 0; q < cols; ++q) {
-        const __m512 wv = load16<F>(l.weight_half.data() + (c + q) * k + j, mask);
-        for (Eigen::Index r = 0; r < rows; ++r) acc[q][r] = _mm512_fmadd_ps(wv, xv[r], acc[q][r]);
+      __m512 xv[R];
+      for (int r = 0; r < R; ++r) xv[r] = _mm512_maskz_loadu_ps(mask, xr[r] + j);
+      for (int q = 0; q < 4; ++q) {
+        const __m512 wv = load16<F>(wc[q] + j, mask);
+        for (int r = 0; r < R; ++r) acc[q][r] = _mm512_fmadd_ps(wv, xv[r], acc[q][r]);
       }
     }
     for (int q = 0; q < cols; ++q)
-      for (Eigen::Index r = 0; r < rows; ++r) y(r, c + q) = _mm512_reduce_add_ps(acc[q][r]);  // a fixed shuffle tree
+      for (int r = 0; r < R; ++r) y(r, c + q) = _mm512_reduce_add_ps(acc[q][r]);
+  }
+}
+
+template <nn::HalfFormat F>
+void simd_rows(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eigen::Index c0, Eigen::Index n,
+               RowMatrixF& y) {
+  switch (x.rows()) {
+    case 1: return simd_block<F, 1>(l, x, c0, n, y);
+    case 2: return simd_block<F, 2>(l, x, c0, n, y);
+    case 3: return simd_block<F, 3>(l, x, c0, n, y);
+    default: return simd_block<F, 4>(l, x, c0, n, y);
   }
 }
 #endif
@@ -71,10 +94,12 @@ void half_block(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eige
 void product_block(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eigen::Index c0, Eigen::Index n,
                    RowMatrixF& y) {
 #if defined(__AVX512F__)
-  if (l.half_format == nn::HalfFormat::f16) return half_block<nn::HalfFormat::f16>(l, x, c0, n, y);
-  if (l.half_format == nn::HalfFormat::bf16) return half_block<nn::HalfFormat::bf16>(l, x, c0, n, y);
+  if (l.half_format == nn::HalfFormat::f16) return simd_rows<nn::HalfFormat::f16>(l, x, c0, n, y);
+  if (l.half_format == nn::HalfFormat::bf16) return simd_rows<nn::HalfFormat::bf16>(l, x, c0, n, y);
+  return simd_rows<nn::HalfFormat::none>(l, x, c0, n, y);
+#else
+  float_block(l, x, c0, n, y);  // a build without AVX-512: Eigen over the float32 weights (the same values)
 #endif
-  float_block(l, x, c0, n, y);  // float32 files, or a build without AVX-512 (the same values)
 }
 }  // namespace
 
