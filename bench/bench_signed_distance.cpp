@@ -1,6 +1,8 @@
 // Google Benchmark: exact signed distance of 1.26 M points (120 frames x 10,475 SMPL-X vertices'
 // worth) scattered within 0.3 m of a closed 20,480-face icosphere (radius 0.5 m). Reports points/s
-// of wall time (UseRealTime: the work runs on OpenMP threads, not the timing thread).
+// of wall time (UseRealTime: the work runs on OpenMP threads, not the timing thread). The _100k
+// variant takes the first 100,000 points: sparser cells share their candidate lists among fewer
+// points, so the rate per point is lower.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -33,9 +35,9 @@ const unihm::Points3f& points() {
   return p;
 }
 
-void run_signed(benchmark::State& state, float cap) {
+void run_signed(benchmark::State& state, float cap, Eigen::Index count = kPoints) {
   const auto& f = sphere();
-  const auto& p = points();
+  const Eigen::Ref<const unihm::Points3f> p = points().topRows(count);
   Eigen::VectorXf out(p.rows());
   unihm::SignedDistanceOptions o;
   o.max_distance = cap;
@@ -48,6 +50,9 @@ void run_signed(benchmark::State& state, float cap) {
 
 void BM_SignedDistance_1p26M_20kFaces(benchmark::State& state) { run_signed(state, std::numeric_limits<float>::infinity()); }
 BENCHMARK(BM_SignedDistance_1p26M_20kFaces)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+void BM_SignedDistance_100k_20kFaces(benchmark::State& state) { run_signed(state, std::numeric_limits<float>::infinity(), 100000); }
+BENCHMARK(BM_SignedDistance_100k_20kFaces)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 void BM_SignedDistance_1p26M_20kFaces_Cap5cm(benchmark::State& state) { run_signed(state, 0.05f); }
 BENCHMARK(BM_SignedDistance_1p26M_20kFaces_Cap5cm)->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();

@@ -1,12 +1,19 @@
 #pragma once
 // Exact distance and signed distance to a triangle mesh on Embree 3 (PROTOCOL.md 5). Negative inside.
 //
-// Closest point: rtcPointQuery with a callback computing the point-triangle distance and shrinking
-// the query radius; an optional cap (e.g. 5 cm for contact) stops the search early.
+// Closest point: points are bucketed into cells over the mesh's bounding box (grown by half its
+// size); a cell keeps the faces that can be nearest to any point in it (one Embree query at its
+// centre; crowded cells split into octants whose lists are filtered from their parent's), and each
+// point takes the exact double minimum over the few faces that float SIMD bounds cannot rule out
+// (metrics/face_candidates.hpp). Points outside the grid: rtcPointQuery from a hint grid's bound.
+// An optional cap (e.g. 5 cm for contact) ends the search early.
 // Inside: ray parity over several jittered directions (hits de-duplicated, majority vote); valid on
-// closed meshes only. On an open mesh sign-dependent calls throw MeshError unless the caller asks for
-// generalised winding-number signs.
-// Every point is independent, so results do not depend on the thread count.
+// closed meshes only. A point whose empty ball B(p, |d(p)|) meets its cell centre's B(c, |d(c)|) is on
+// the centre's side, so the centre's ray-parity answer (cast once per cell) signs most points;
+// the others cast their own rays. Points outside the bounding box are outside.
+// On an open mesh sign-dependent calls throw MeshError unless the caller asks for generalised
+// winding-number signs.
+// A point's result depends only on its cell's data and itself, so not on the thread count.
 #include <limits>
 #include <memory>
 #include <vector>

@@ -3,8 +3,10 @@
 points, same thread count.
 
 Mesh: a closed 20,480-face icosphere (radius 0.5 m). Points: --points (default 1,257,000 = 120 frames
-x 10,475 SMPL-X vertices) at random directions, radius 0.5 +- 0.3 m. Prints the median wall time of
---repeats runs of each call and the speed ratio:
+x 10,475 SMPL-X vertices, the issue's 1.26 M) at random directions, radius 0.5 +- 0.3 m. Prints the
+median wall time of --repeats runs of each call and the speed ratio of the medians; the two
+libraries' runs alternate (ours, theirs, ours, ...) so that load from other processes on a shared
+machine hits both alike:
 
   Open3D compute_signed_distance   vs  Mesh.signed_distance            (exact closest point + sign)
   Open3D compute_distance          vs  Mesh.distance                   (closest point only)
@@ -33,18 +35,27 @@ def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build-dir", default=os.environ.get("UNIHM_BUILD_DIR", str(ROOT / "build")))
     p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--points", type=int, default=120 * 10475)
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--points", type=int, default=120 * 10475,
+                   help="query points (default 1,257,000: one 120-frame window of 10,475 vertices)")
+    p.add_argument("--repeats", type=int, default=5, help="timed runs of each call (median)")
     return p.parse_args()
 
 
-def median_time(fn, repeats):
-    times = []
+def timed(fn):
+    time.sleep(0.3)  # let the other library's worker threads stop spinning first (not timed)
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def median_times(ours, theirs, repeats):
+    """Medians of alternating runs of ours and theirs (theirs may be None)."""
+    t_ours, t_theirs = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        t_ours.append(timed(ours))
+        if theirs is not None:
+            t_theirs.append(timed(theirs))
+    return statistics.median(t_ours), (statistics.median(t_theirs) if t_theirs else None)
 
 
 def main():
@@ -84,10 +95,9 @@ def main():
           f"max | |d_unihm| - |d_open3d| | = {max_diff:.2e} m; inside fraction unihm {np.mean(ours_sd < 0):.3f}, "
           f"open3d {np.mean(theirs_sd < 0):.3f}")
     for name, theirs, ours in runs:
-        t_ours = median_time(ours, args.repeats)
+        t_ours, t_theirs = median_times(ours, theirs, args.repeats)
         line = f"{name:28s} unihm_eval {t_ours:8.3f} s ({args.points / t_ours / 1e6:6.2f} M points/s)"
         if theirs is not None:
-            t_theirs = median_time(theirs, args.repeats)
             line += (f" | open3d {t_theirs:8.3f} s ({args.points / t_theirs / 1e6:6.2f} M points/s)"
                      f" | ratio {t_theirs / t_ours:6.1f}x")
         print(line, flush=True)

@@ -3,13 +3,16 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
 #include <limits>
 #include <random>
 
+#include "metrics/face_candidates.hpp"
 #include "metrics/mesh_primitives.hpp"
+#include "metrics/point_triangle_distance.hpp"
 #include "metrics/signed_distance.hpp"
 
 using unihm::InsideTest;
@@ -294,4 +297,227 @@ TEST_CASE("bad queries are refused with the reason", "[sdf]") {
   TriangleMesh bad = unihm::box_mesh(Eigen::Vector3f::Constant(1));
   bad.faces(0, 0) = 99;
   CHECK_THROWS_AS(SignedDistanceField(bad), unihm::MeshError);
+}
+
+// ---- The cell path (metrics/face_candidates.hpp): candidate lists, cached centre signs ----
+
+namespace {
+
+// Independent point-triangle distance (not Ericson's walk): the plane distance when the projection
+// falls inside (all three edge normals agree), else the nearest of the three clamped segments.
+double reference_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                   const Eigen::Vector3d& c) {
+  auto seg = [&](const Eigen::Vector3d& s, const Eigen::Vector3d& e) {
+    const Eigen::Vector3d se = e - s;
+    const double t = se.squaredNorm() > 0 ? std::clamp(se.dot(p - s) / se.squaredNorm(), 0.0, 1.0) : 0.0;
+    return (p - s - t * se).norm();
+  };
+  const double edges = std::min({seg(a, b), seg(b, c), seg(c, a)});
+  const Eigen::Vector3d n = (b - a).cross(c - a);
+  if (n.squaredNorm() == 0) return edges;
+  const Eigen::Vector3d q = p - n * (n.dot(p - a) / n.squaredNorm());  // projection on the plane
+  const bool in = n.dot((b - a).cross(q - a)) >= 0 && n.dot((c - b).cross(q - b)) >= 0 && n.dot((a - c).cross(q - c)) >= 0;
+  return in ? std::min(edges, (p - q).norm()) : edges;
+}
+
+double brute_force_distance(const TriangleMesh& m, const Eigen::Vector3f& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (Eigen::Index f = 0; f < m.faces.rows(); ++f)
+    best = std::min(best, reference_triangle_distance(p.cast<double>(), m.vertices.row(m.faces(f, 0)).cast<double>().transpose(),
+                                                      m.vertices.row(m.faces(f, 1)).cast<double>().transpose(),
+                                                      m.vertices.row(m.faces(f, 2)).cast<double>().transpose()));
+  return best;
+}
+
+// Points on the surface (random face, random barycentrics) pushed off by +-offset along a random
+// direction: the near-surface points whose sign the cell centre cannot give.
+Points3f near_surface_points(const TriangleMesh& m, int n, float offset, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_int_distribution<Eigen::Index> face(0, m.faces.rows() - 1);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f), s(-1.0f, 1.0f);
+  Points3f p(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Index f = face(gen);
+    float x = u(gen), y = u(gen);
+    if (x + y > 1) x = 1 - x, y = 1 - y;
+    const Eigen::Vector3f a = m.vertices.row(m.faces(f, 0)), b = m.vertices.row(m.faces(f, 1)), c = m.vertices.row(m.faces(f, 2));
+    const Eigen::Vector3f dir = Eigen::Vector3f(s(gen), s(gen), s(gen)).normalized();
+    p.row(i) = (a + x * (b - a) + y * (c - a) + offset * s(gen) * dir).transpose();
+  }
+  return p;
+}
+
+Points3f stack(const Points3f& a, const Points3f& b) {
+  Points3f out(a.rows() + b.rows(), 3);
+  out << a, b;
+  return out;
+}
+
+// Distances against the brute force over every face, signs against the per-point ray parity of
+// inside() (which never uses the cell signs).
+void check_against_brute_force(const SignedDistanceField& field, const Points3f& p, double tol) {
+  const Eigen::VectorXf sd = signed_distance(field, p);
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> in(p.rows());
+  field.inside(p, in);
+  double worst = 0;
+  int inside = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    const double ref = brute_force_distance(field.mesh(), p.row(i).transpose());
+    worst = std::max(worst, std::abs(std::abs(sd[i]) - ref));
+    if (sd[i] != 0) REQUIRE((sd[i] < 0) == static_cast<bool>(in[i]));
+    inside += in[i];
+  }
+  INFO("worst |d| error " << worst << " m over " << p.rows() << " points, " << inside << " inside");
+  CHECK(worst <= tol);
+  CHECK(inside > p.rows() / 20);
+}
+
+}  // namespace
+
+TEST_CASE("cells: torus distances equal the brute force, signs equal per-point ray parity", "[sdf][sdf_cells]") {
+  const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 64, 24));
+  // Uniform points (most far from the surface: the centre's sign) and near-surface ones (rays).
+  const Points3f p = stack(uniform_points(3000, -0.6f, 0.6f, 21), near_surface_points(torus.mesh(), 2000, 0.01f, 22));
+  check_against_brute_force(torus, p, 1e-6);
+  const Points3f close = near_surface_points(torus.mesh(), 2000, 2e-4f, 23);  // within 0.2 mm
+  check_against_brute_force(torus, close, 1e-6);
+  // Within 5 um and 0.3 um: where float upper bounds lose most relative precision (their slack must hold).
+  const Points3f touching = stack(near_surface_points(torus.mesh(), 20000, 5e-6f, 24), near_surface_points(torus.mesh(), 20000, 3e-7f, 25));
+  const Eigen::VectorXf sd = signed_distance(torus, touching);
+  double worst = 0;
+  for (Eigen::Index i = 0; i < touching.rows(); ++i)
+    worst = std::max(worst, std::abs(std::abs(sd[i]) - brute_force_distance(torus.mesh(), touching.row(i).transpose())));
+  INFO("worst |d| error within 5 um of the surface: " << worst);
+  CHECK(worst < 1e-7);
+}
+
+TEST_CASE("cells: box and icosphere against the brute force, far points outside the grid", "[sdf][sdf_cells]") {
+  const SignedDistanceField box = test_box();
+  check_against_brute_force(box, stack(uniform_points(3000, -1.0f, 1.0f, 31), near_surface_points(box.mesh(), 2000, 0.02f, 32)), 1e-6);
+  const SignedDistanceField ball(unihm::icosphere_mesh(0.4f, 3, Eigen::Vector3f(0.2f, 0.1f, -0.3f)));
+  check_against_brute_force(ball, stack(uniform_points(3000, -0.5f, 0.9f, 33), near_surface_points(ball.mesh(), 2000, 0.005f, 34)), 1e-6);
+  // 3 to 5 m away: beyond the query grid (the box grown by half its size), the per-point path.
+  Points3f far = uniform_points(500, 3.0f, 5.0f, 35);
+  const Eigen::VectorXf sd = signed_distance(box, far);
+  for (Eigen::Index i = 0; i < far.rows(); ++i) REQUIRE(std::abs(sd[i] - brute_force_distance(box.mesh(), far.row(i).transpose())) < 1e-6);
+  SignedDistanceOptions capped;
+  capped.max_distance = 0.05f;
+  const Eigen::VectorXf c = signed_distance(box, far, capped);
+  CHECK((c.array() == 0.05f).all());
+}
+
+TEST_CASE("cells: a flat box (one cell thick) and an open mesh's unsigned distance", "[sdf][sdf_cells]") {
+  const SignedDistanceField slab(unihm::box_mesh(Eigen::Vector3f(1.0f, 0.002f, 0.6f)));
+  check_against_brute_force(slab, stack(uniform_points(2000, -0.7f, 0.7f, 41), near_surface_points(slab.mesh(), 1000, 0.003f, 42)), 1e-6);
+  TriangleMesh open = unihm::torus_mesh(0.3f, 0.1f, 48, 16);
+  open.faces = open.faces.topRows(open.faces.rows() - 40).eval();
+  const SignedDistanceField field(open);
+  REQUIRE_FALSE(field.is_closed());
+  const Points3f p = uniform_points(2000, -0.5f, 0.5f, 43);
+  Eigen::VectorXf d(p.rows());
+  field.distance(p, d);
+  double worst = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) worst = std::max(worst, std::abs(d[i] - brute_force_distance(open, p.row(i).transpose())));
+  CHECK(worst < 1e-6);
+  Eigen::VectorXf out(p.rows());
+  CHECK_THROWS_AS(field.signed_distance(p, out), unihm::MeshError);  // still refused without winding numbers
+}
+
+TEST_CASE("cells: cap_outside_only gives exact depth inside and min(d, cap) outside, on 1 and 2 threads", "[sdf][sdf_cells]") {
+  const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 96, 32));
+  const Points3f p = stack(uniform_points(20000, -0.6f, 0.6f, 51), near_surface_points(torus.mesh(), 5000, 0.06f, 52));
+  const Eigen::VectorXf full = signed_distance(torus, p);
+  SignedDistanceOptions o;
+  o.max_distance = 0.05f;
+  o.cap_outside_only = true;
+  const int saved = omp_get_max_threads();
+  Eigen::VectorXf c[2];
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    c[t] = signed_distance(torus, p, o);
+  }
+  omp_set_num_threads(saved);
+  CHECK(std::memcmp(c[0].data(), c[1].data(), sizeof(float) * c[0].size()) == 0);
+  int deep = 0, capped = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    if (full[i] < 0) {
+      REQUIRE(c[0][i] == full[i]);
+      deep += full[i] < -0.05f;
+    } else {
+      REQUIRE(c[0][i] == std::min(full[i], 0.05f));
+      capped += full[i] > 0.05f;
+    }
+  }
+  CHECK(deep > 100);
+  CHECK(capped > 1000);
+}
+
+TEST_CASE("SIMD point-triangle offsets equal the scalar walk in every region", "[sdf][sdf_cells]") {
+  std::mt19937 gen(61);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  unihm::TriangleLanes lanes;
+  double ox[8], oy[8], oz[8];
+  bool degenerate[8];
+  double worst = 0, worst_ref = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    std::vector<Eigen::Vector3d> a(8), b(8), c(8);
+    for (int j = 0; j < 8; ++j) {
+      a[j] = {u(gen), u(gen), u(gen)}, b[j] = {u(gen), u(gen), u(gen)}, c[j] = {u(gen), u(gen), u(gen)};
+      if (j == 7) c[j] = a[j] + 1e-3 * (c[j] - a[j]);  // a sliver too
+      lanes.ax[j] = a[j].x(), lanes.ay[j] = a[j].y(), lanes.az[j] = a[j].z(), lanes.bx[j] = b[j].x(), lanes.by[j] = b[j].y();
+      lanes.bz[j] = b[j].z(), lanes.cx[j] = c[j].x(), lanes.cy[j] = c[j].y(), lanes.cz[j] = c[j].z();
+    }
+    const Eigen::Vector3d p(2 * u(gen), 2 * u(gen), 2 * u(gen));
+    unihm::point_triangle_offsets(p.x(), p.y(), p.z(), lanes, ox, oy, oz, degenerate);
+    for (int j = 0; j < 8; ++j) {
+      REQUIRE_FALSE(degenerate[j]);
+      const Eigen::Vector3d ref = unihm::point_triangle_offset(p, a[j], b[j], c[j]);
+      worst = std::max(worst, (Eigen::Vector3d(ox[j], oy[j], oz[j]) - ref).norm());
+      worst_ref = std::max(worst_ref, std::abs(ref.norm() - reference_triangle_distance(p, a[j], b[j], c[j])));
+    }
+  }
+  INFO("worst SIMD - scalar offset " << worst << ", worst scalar - reference distance " << worst_ref);
+  CHECK(worst < 1e-12);
+  CHECK(worst_ref < 1e-12);
+}
+
+TEST_CASE("zero-area faces are measured by their edges (the walk alone gets them wrong)", "[sdf][sdf_cells]") {
+  // A collinear face: its third vertex is the midpoint of a dyadic edge (found by a random search).
+  TriangleMesh m;
+  m.vertices.resize(3, 3);
+  m.vertices << -1, 0.671875f, 0.1875f, 0.234375f, -0.265625f, -0.921875f, -0.3828125f, 0.203125f, -0.3671875f;
+  m.faces.resize(1, 3);
+  m.faces << 0, 1, 2;  // (0 + 1) / 2 = 2 exactly: zero area
+  unihm::TriangleSoup soup;
+  soup.assign(m.vertices, m.faces);
+  std::mt19937 gen(71);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  double worst = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d p(u(gen), u(gen), u(gen));
+    const unsigned f = 0;
+    double d2 = 0;
+    soup.distances2(p, &f, 1, &d2);
+    const double ref = reference_triangle_distance(p, m.vertices.row(0).cast<double>().transpose(), m.vertices.row(1).cast<double>().transpose(),
+                                                   m.vertices.row(2).cast<double>().transpose());
+    worst = std::max(worst, std::max(std::abs(std::sqrt(d2) - ref), std::abs(std::sqrt(soup.distance2(p, f)) - ref)));
+  }
+  CHECK(worst < 1e-12);
+}
+
+TEST_CASE("cells: crowded cells split into octants; same answers as the brute force, on 1 and 2 threads", "[sdf][sdf_cells]") {
+  // 30,000 points in a 0.2 m cube across the tube: ~1,000 per query cell (1/12 of the torus' 0.8 m
+  // span), so cells split into octants three levels deep (more than 200 points each).
+  const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 32, 12));
+  Points3f p = uniform_points(30000, -0.1f, 0.1f, 81);
+  p.col(0).array() += 0.3f;
+  const int saved = omp_get_max_threads();
+  Eigen::VectorXf s[2];
+  for (int t = 0; t < 2; ++t) {
+    omp_set_num_threads(t + 1);
+    s[t] = signed_distance(torus, p);
+  }
+  omp_set_num_threads(saved);
+  CHECK(std::memcmp(s[0].data(), s[1].data(), sizeof(float) * s[0].size()) == 0);
+  check_against_brute_force(torus, p, 1e-6);
 }

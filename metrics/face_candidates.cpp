@@ -1,0 +1,261 @@
+#include "metrics/face_candidates.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Geometry>
+
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include "metrics/point_triangle_distance.hpp"
+
+namespace unihm {
+
+void TriangleSoup::assign(const Eigen::Ref<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>& vertices,
+                          const Eigen::Ref<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>>& faces) {
+  xyz_.resize(9 * static_cast<std::size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      for (int a = 0; a < 3; ++a) xyz_[9 * f + 3 * k + a] = vertices(faces(f, k), a);
+  flat_.resize(static_cast<std::size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const unsigned u = static_cast<unsigned>(f);
+    flat_[f] = (vertex(u, 1) - vertex(u, 0)).cross(vertex(u, 2) - vertex(u, 0)).squaredNorm() == 0;
+  }
+  ball_.resize(4 * static_cast<std::size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    const unsigned u = static_cast<unsigned>(f);
+    const Eigen::Vector3d m = (vertex(u, 0) + vertex(u, 1) + vertex(u, 2)) / 3.0;
+    const double r = std::max({(vertex(u, 0) - m).norm(), (vertex(u, 1) - m).norm(), (vertex(u, 2) - m).norm()});
+    ball_[4 * f] = m.x(), ball_[4 * f + 1] = m.y(), ball_[4 * f + 2] = m.z();
+    ball_[4 * f + 3] = r * (1 + 1e-9) + 1e-12;
+  }
+}
+
+Eigen::Vector3d TriangleSoup::offset(const Eigen::Vector3d& p, unsigned face) const {
+  return flat_[face] ? degenerate_triangle_offset(p, vertex(face, 0), vertex(face, 1), vertex(face, 2))
+                     : point_triangle_offset(p, vertex(face, 0), vertex(face, 1), vertex(face, 2));
+}
+
+double TriangleSoup::distance2(const Eigen::Vector3d& p, unsigned face) const { return offset(p, face).squaredNorm(); }
+
+void TriangleSoup::offsets(const Eigen::Vector3d& p, const unsigned* faces, std::size_t count, Eigen::Vector3d* out) const {
+  constexpr int W = TriangleLanes::kWidth;
+  alignas(64) double ox[W], oy[W], oz[W];
+  for (std::size_t s = 0; s < count; s += W) {
+    const int m = static_cast<int>(std::min<std::size_t>(W, count - s));
+    unsigned bad = 0;
+#if defined(__AVX512F__)
+    // Gathered straight from the soup: writing lanes to memory and reloading them as vectors
+    // stalls on store forwarding.
+    alignas(32) int idx[W];
+    for (int j = 0; j < W; ++j) idx[j] = 9 * static_cast<int>(faces[s + std::min(j, m - 1)]);  // short batches repeat
+    const __m256i base = _mm256_load_si256(reinterpret_cast<const __m256i*>(idx));
+    const double* v = xyz_.data();
+    auto at = [&](int k) {  // masked form: GCC 12 warns about the unmasked one's undefined source
+      return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, _mm256_add_epi32(base, _mm256_set1_epi32(k)), v, 8);
+    };
+    point_triangle_offsets(p.x(), p.y(), p.z(), at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7), at(8), ox, oy, oz, &bad);
+#else
+    TriangleLanes lanes;
+    bool degenerate[W];
+    for (int j = 0; j < W; ++j) {  // short batches repeat their last face
+      const double* v = xyz_.data() + 9 * static_cast<std::size_t>(faces[s + std::min(j, m - 1)]);
+      lanes.ax[j] = v[0], lanes.ay[j] = v[1], lanes.az[j] = v[2], lanes.bx[j] = v[3], lanes.by[j] = v[4], lanes.bz[j] = v[5];
+      lanes.cx[j] = v[6], lanes.cy[j] = v[7], lanes.cz[j] = v[8];
+    }
+    point_triangle_offsets(p.x(), p.y(), p.z(), lanes, ox, oy, oz, degenerate);
+    for (int j = 0; j < W; ++j) bad |= static_cast<unsigned>(degenerate[j]) << j;
+#endif
+    for (int j = 0; j < m; ++j) {
+      const unsigned f = faces[s + j];
+      out[s + j] = ((bad >> j) & 1) || flat_[f] ? offset(p, f) : Eigen::Vector3d(ox[j], oy[j], oz[j]);
+    }
+  }
+}
+
+void TriangleSoup::distances2(const Eigen::Vector3d& p, const unsigned* faces, std::size_t count, double* out) const {
+  Eigen::Vector3d off[TriangleLanes::kWidth];
+  for (std::size_t s = 0; s < count; s += TriangleLanes::kWidth) {
+    const std::size_t m = std::min<std::size_t>(TriangleLanes::kWidth, count - s);
+    offsets(p, faces + s, m, off);
+    for (std::size_t j = 0; j < m; ++j) out[s + j] = off[j].squaredNorm();
+  }
+}
+
+CellGrid CellGrid::covering(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double margin, double cell) {
+  CellGrid g;
+  g.cell = cell;
+  g.origin = lo - Eigen::Vector3d::Constant(margin);
+  for (int a = 0; a < 3; ++a) g.dims[a] = std::max(1, static_cast<int>(std::ceil((hi[a] - lo[a] + 2 * margin) / cell)));
+  return g;
+}
+
+long long CellGrid::locate(const float* p) const {
+  long long index = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double u = std::floor((static_cast<double>(p[a]) - origin[a]) / cell);
+    if (!(u >= 0 && u < dims[a])) return -1;
+    index = index * dims[a] + static_cast<long long>(u);
+  }
+  return index;
+}
+
+Eigen::Vector3d CellGrid::centre(long long index) const {
+  const long long iz = index % dims[2], iy = (index / dims[2]) % dims[1], ix = index / (static_cast<long long>(dims[1]) * dims[2]);
+  const Eigen::Vector3d c = origin + cell * Eigen::Vector3d(ix + 0.5, iy + 0.5, iz + 0.5);
+  return c.cast<float>().cast<double>();
+}
+
+void FaceCandidates::reset(const Eigen::Vector3d& centre, double centre_distance) {
+  centre_ = centre;
+  max_dist_ = centre_distance;
+  tiny_ = 1e-8 * (1.0 + centre.cwiseAbs().maxCoeff() + centre_distance);
+  blocks_.clear(), face_.clear();
+}
+
+void FaceCandidates::add(unsigned face, const Eigen::Vector3d& offset) {
+  double L = offset.norm();
+  // Below tiny_ the direction is rounding noise (the face could poke out of its half-space by more
+  // than the slack): store the trivial bound 0 instead.
+  if (L <= tiny_) L = 0;
+  const Eigen::Vector3d g = L > 0 ? Eigen::Vector3d(offset * (1.0 / L)) : Eigen::Vector3d::Zero();
+  const std::size_t k = face_.size() % kLanes;
+  if (k == 0) blocks_.resize(blocks_.size() + 4 * kLanes);
+  float* block = blocks_.data() + blocks_.size() - 4 * kLanes;
+  block[k] = static_cast<float>(L);
+  block[kLanes + k] = static_cast<float>(g.x()), block[2 * kLanes + k] = static_cast<float>(g.y());
+  block[3 * kLanes + k] = static_cast<float>(g.z());
+  face_.push_back(face);
+  max_dist_ = std::max(max_dist_, L);
+}
+
+void FaceCandidates::finish() {
+  // Padding: a huge finite distance along g = x, so both bounds are huge (the upper one overflows
+  // to +inf, never NaN) and the entry never survives nor bounds anything.
+  while (face_.size() % kLanes) {
+    const std::size_t k = face_.size() % kLanes;
+    float* block = blocks_.data() + blocks_.size() - 4 * kLanes;
+    block[k] = 1e30f, block[kLanes + k] = 1.0f, block[2 * kLanes + k] = block[3 * kLanes + k] = 0.0f;
+    face_.push_back(face_.back());
+  }
+}
+
+namespace {
+
+// Smallest upper bound over the candidates (squared), and the per-block survivor masks below.
+#if defined(__AVX512F__)
+float min_upper2(const float* blocks, std::size_t nblocks, float ex, float ey, float ez) {
+  const __m512 vx = _mm512_set1_ps(ex), vy = _mm512_set1_ps(ey), vz = _mm512_set1_ps(ez);
+  __m512 best = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+  for (std::size_t b = 0; b < nblocks; ++b, blocks += 64) {
+    // |e + L g|^2 from its components: the expanded L^2 + 2 L g.e + |e|^2 cancels near the face
+    // and its rounding could then exceed the slack.
+    const __m512 L = _mm512_loadu_ps(blocks);
+    const __m512 ux = _mm512_fmadd_ps(L, _mm512_loadu_ps(blocks + 16), vx);
+    const __m512 uy = _mm512_fmadd_ps(L, _mm512_loadu_ps(blocks + 32), vy);
+    const __m512 uz = _mm512_fmadd_ps(L, _mm512_loadu_ps(blocks + 48), vz);
+    const __m512 u2 = _mm512_fmadd_ps(ux, ux, _mm512_fmadd_ps(uy, uy, _mm512_mul_ps(uz, uz)));
+    // Masked form with every lane on: GCC 12 warns about the plain one's undefined source.
+    best = _mm512_mask_min_ps(best, 0xFFFF, best, u2);
+  }
+  alignas(64) float lanes[16];  // not _mm512_reduce_min_ps: GCC 12 warns inside it
+  _mm512_store_ps(lanes, best);
+  return *std::min_element(lanes, lanes + 16);
+}
+unsigned below(const float* block, float ex, float ey, float ez, float limit) {
+  const __m512 s = _mm512_fmadd_ps(_mm512_loadu_ps(block + 16), _mm512_set1_ps(ex),
+                                   _mm512_fmadd_ps(_mm512_loadu_ps(block + 32), _mm512_set1_ps(ey),
+                                                   _mm512_mul_ps(_mm512_loadu_ps(block + 48), _mm512_set1_ps(ez))));
+  return _mm512_cmp_ps_mask(_mm512_add_ps(_mm512_loadu_ps(block), s), _mm512_set1_ps(limit), _CMP_LE_OQ);
+}
+#else
+float min_upper2(const float* blocks, std::size_t nblocks, float ex, float ey, float ez) {
+  float best[FaceCandidates::kLanes];
+  std::fill(best, best + FaceCandidates::kLanes, std::numeric_limits<float>::infinity());
+  for (std::size_t b = 0; b < nblocks; ++b, blocks += 64)
+    for (int j = 0; j < 16; ++j) {
+      const float L = blocks[j], ux = ex + L * blocks[16 + j], uy = ey + L * blocks[32 + j], uz = ez + L * blocks[48 + j];
+      const float u = ux * ux + uy * uy + uz * uz;  // |e + L g|^2 (not expanded: see above)
+      best[j] = u < best[j] ? u : best[j];
+    }
+  return *std::min_element(best, best + FaceCandidates::kLanes);
+}
+unsigned below(const float* block, float ex, float ey, float ez, float limit) {
+  unsigned mask = 0;
+  for (int j = 0; j < 16; ++j)
+    mask |= static_cast<unsigned>(block[j] + (block[16 + j] * ex + block[32 + j] * ey + block[48 + j] * ez) <= limit) << j;
+  return mask;
+}
+#endif
+
+}  // namespace
+
+double FaceCandidates::refine(const FaceCandidates& parent, const Eigen::Vector3d& c, double h, const TriangleSoup& tris,
+                              std::vector<unsigned>& ids, std::vector<Eigen::Vector3d>& offsets) {
+  const std::size_t nblocks = parent.face_.size() / kLanes;
+  const Eigen::Vector3d e = c - parent.centre_;
+  const float ex = static_cast<float>(e.x()), ey = static_cast<float>(e.y()), ez = static_cast<float>(e.z());
+  const float e2 = static_cast<float>(e.squaredNorm());
+  const double tol = 1e-6 * (parent.max_dist_ + std::sqrt(static_cast<double>(e2))) + 1e-30;
+  const double slack = 2 * h * (1 + 1e-6) + 1e-6 * (c.cwiseAbs().maxCoeff() + h);
+  // d(c) <= the smallest upper bound; the sub-cell needs faces with d(c, f) <= d(c) + 2 h.
+  const double upper = std::sqrt(static_cast<double>(std::max(min_upper2(parent.blocks_.data(), nblocks, ex, ey, ez), 0.0f)));
+  const float limit = static_cast<float>(upper + slack + tol);
+  ids.clear();
+  for (std::size_t b = 0; b < nblocks; ++b)
+    for (unsigned mask = below(parent.blocks_.data() + 64 * b, ex, ey, ez, limit); mask; mask &= mask - 1)
+      ids.push_back(parent.face_[kLanes * b + __builtin_ctz(mask)]);
+  offsets.resize(ids.size());
+  tris.offsets(c, ids.data(), ids.size(), offsets.data());
+  double dc = std::numeric_limits<double>::infinity();
+  for (const auto& o : offsets) dc = std::min(dc, o.norm());
+  reset(c, dc);
+  const double keep2 = (dc + slack) * (dc + slack);
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    if (offsets[k].squaredNorm() <= keep2) add(ids[k], offsets[k]);
+  finish();
+  return dc;
+}
+
+double FaceCandidates::nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap) const {
+  static_assert(kLanes == 16, "the kernels work on blocks of 16 floats");
+  const std::size_t nblocks = face_.size() / kLanes;
+  const Eigen::Vector3d e = p - centre_;
+  const float ex = static_cast<float>(e.x()), ey = static_cast<float>(e.y()), ez = static_cast<float>(e.z());
+  const float e2 = static_cast<float>(e.squaredNorm());
+  // Pass 1: the smallest upper bound. Float rounding of the stored bounds is a few ulp of the
+  // largest distance involved; tol covers it generously.
+  const float ub2 = min_upper2(blocks_.data(), nblocks, ex, ey, ez);
+  const double tol = 1e-6 * (max_dist_ + std::sqrt(static_cast<double>(e2))) + 1e-30;
+  double best2 = std::numeric_limits<double>::infinity();
+  double limit = std::min(std::sqrt(static_cast<double>(std::max(ub2, 0.0f))), cap) + tol;
+  // Pass 2: exact double tests, eight at a time, for the faces whose lower bound is below the best
+  // so far.
+  constexpr int W = TriangleLanes::kWidth;
+  unsigned pending[W];
+  double d2[W];
+  int np = 0;
+  auto flush = [&] {
+    tris.distances2(p, pending, static_cast<std::size_t>(np), d2);
+    for (int j = 0; j < np; ++j) best2 = std::min(best2, d2[j]);
+    limit = std::min(std::sqrt(best2), cap) + tol;
+    np = 0;
+  };
+  for (std::size_t b = 0; b < nblocks; ++b) {
+    unsigned mask = below(blocks_.data() + 64 * b, ex, ey, ez, static_cast<float>(limit));
+    while (mask) {
+      const int j = __builtin_ctz(mask);
+      mask &= mask - 1;
+      pending[np++] = face_[kLanes * b + j];
+      if (np == W) flush();
+    }
+  }
+  if (np) flush();
+  return std::min(std::sqrt(best2), cap);
+}
+
+}  // namespace unihm

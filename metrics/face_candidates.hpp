@@ -1,0 +1,96 @@
+#pragma once
+// Candidate faces of one grid cell for exact closest-point queries (used by signed_distance.cpp).
+//
+// A cell with centre c keeps every face f with d(c, f) <= d(c) + 2 h, h the cell's half diagonal:
+// for any p in the cell the nearest face is among them, since d(p, f*) <= d(c) + |p - c| and
+// d(c, f*) <= d(p, f*) + |p - c|. Per face it stores L = d(c, f) and the unit direction g from
+// the face's closest point q to c. The face lies in the half-space behind q (a triangle is convex),
+// so for e = p - c
+//   lower bound  d(p, f) >= L + g.e                  (distance to that half-space)
+//   upper bound  d(p, f) <= |p - q| = sqrt(L^2 + 2 L g.e + |e|^2)
+// A float SIMD pass evaluates both for all candidates; only faces whose lower bound is below the
+// smallest upper bound get the exact double point-triangle test. The bounds carry a float-rounding
+// slack, so the answer is the exact minimum over all faces.
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace unihm {
+
+// Faces as three double vertices each: what the exact test reads, contiguous per face.
+class TriangleSoup {
+ public:
+  void assign(const Eigen::Ref<const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>>& vertices,
+              const Eigen::Ref<const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>>& faces);
+  Eigen::Map<const Eigen::Vector3d> vertex(unsigned face, int k) const {
+    return Eigen::Map<const Eigen::Vector3d>(xyz_.data() + 9 * static_cast<std::size_t>(face) + 3 * k);
+  }
+  double distance2(const Eigen::Vector3d& p, unsigned face) const;
+  // Squared distances from p to `count` faces (eight at a time, SIMD); out has count entries.
+  void distances2(const Eigen::Vector3d& p, const unsigned* faces, std::size_t count, double* out) const;
+  // Offsets p - q (q the closest point) to `count` faces, as point_triangle_offset gives them.
+  void offsets(const Eigen::Vector3d& p, const unsigned* faces, std::size_t count, Eigen::Vector3d* out) const;
+  // True when the face's bounding ball (centroid, farthest vertex) lies entirely beyond radius of p.
+  bool beyond(const Eigen::Vector3d& p, unsigned face, double radius) const {
+    const double* b = ball_.data() + 4 * static_cast<std::size_t>(face);
+    const double r = radius + b[3];
+    return (p - Eigen::Map<const Eigen::Vector3d>(b)).squaredNorm() > r * r;
+  }
+
+ private:
+  Eigen::Vector3d offset(const Eigen::Vector3d& p, unsigned face) const;
+  std::vector<double> xyz_;
+  std::vector<std::uint8_t> flat_;  // 1: zero-area face (cross product exactly 0), edges only
+  std::vector<double> ball_;  // centroid and radius (inflated by 1e-9 relative for rounding)
+};
+
+// A cubic grid over a box; cells are addressed by a flat index (x major, then y, then z).
+struct CellGrid {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  double cell = 1;
+  Eigen::Array3i dims = Eigen::Array3i::Ones();
+
+  // The box lo..hi grown by margin on every side, cut in cubes of side `cell`.
+  static CellGrid covering(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double margin, double cell);
+  std::size_t size() const { return static_cast<std::size_t>(dims.prod()); }
+  double half_diagonal() const { return 0.8660254037844387 * cell; }
+  // Flat index of the cell holding p, or -1 when p is outside the grid.
+  long long locate(const float* p) const;
+  // The cell centre rounded to float (so rays and distances start from the same point).
+  Eigen::Vector3d centre(long long index) const;
+};
+
+class FaceCandidates {
+ public:
+  static constexpr int kLanes = 16;  // one AVX-512 register of floats; padding makes whole blocks
+
+  // Starts a cell at centre c whose exact distance to the surface is centre_distance.
+  void reset(const Eigen::Vector3d& centre, double centre_distance);
+  // offset = c - q for the face's closest point q (point_triangle_offset(c, ...)).
+  void add(unsigned face, const Eigen::Vector3d& offset);
+  void finish();  // pads to whole blocks
+  std::size_t size() const { return face_.size(); }
+  const Eigen::Vector3d& centre() const { return centre_; }
+
+  // Makes this the list of a sub-cell of parent's cell (centre c, half diagonal h) without a BVH
+  // query: the sub-cell's faces are among the parent's, and the parent's float bounds at c leave few
+  // to measure exactly. Returns d(c), exact. ids and offsets are scratch.
+  double refine(const FaceCandidates& parent, const Eigen::Vector3d& c, double h, const TriangleSoup& tris,
+                std::vector<unsigned>& ids, std::vector<Eigen::Vector3d>& offsets);
+
+  // Exact min(distance from p to the surface, cap) for p in the cell.
+  double nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap) const;
+
+ private:
+  Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
+  double max_dist_ = 0;
+  double tiny_ = 0;
+  // Blocks of kLanes candidates: kLanes distances L, then kLanes each of g.x, g.y, g.z. (Sorting
+  // them by L for an early exit was measured slower: the sort costs more than the exit saves.)
+  std::vector<float> blocks_;
+  std::vector<unsigned> face_;
+};
+
+}  // namespace unihm
