@@ -30,4 +30,13 @@ void write_text_atomically(const std::string& path, const std::string& text) {
   }
 }
 
+void check_output_folder(const std::string& path, const std::string& key) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return;
+  std::error_code ec;
+  const fs::path parent = fs::absolute(path, ec).parent_path();
+  if (ec || !fs::is_directory(parent, ec))
+    throw InputError(path, key, "the output folder " + parent.string() + " does not exist (create it first)");
+}
+
 }  // namespace unihm

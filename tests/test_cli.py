@@ -200,3 +200,17 @@ def test_learned_evaluator_cache_changes_no_number(cli, demo_sets, tmp_path):
     assert "r_precision_top1" in one[0]
     assert first_replication(3, 2) == one
     assert first_replication(3, 1) == one
+
+
+@pytest.mark.parametrize("verb", ["demo", "score", "merge"])
+def test_missing_output_folder_fails_before_the_work(cli, tmp_path, verb):
+    """An --out into a folder that does not exist is exit 2 at once, naming the folder, not after the run."""
+    out = tmp_path / "no_such_folder" / "results.json"
+    args = {"demo": ["demo", "--quiet"],
+            "score": ["score", "--gt", str(tmp_path / "gt.npz"), "--gen", str(tmp_path / "gen.npz")],
+            "merge": ["merge", str(tmp_path / "s0.npz"), "--gt", str(tmp_path / "gt.npz"), "--gen",
+                      str(tmp_path / "gen.npz")]}[verb]
+    r = run(cli, *args, "--out", str(out))
+    assert r.returncode == 2
+    assert "no_such_folder" in r.stderr and "does not exist" in r.stderr
+    assert not out.parent.exists()

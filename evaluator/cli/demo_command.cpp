@@ -9,6 +9,7 @@
 #include "evaluator/cli/report_output.hpp"
 #include "evaluator/input_error.hpp"
 #include "evaluator/synthetic/benchmark.hpp"
+#include "evaluator/text_file.hpp"
 #include "evaluator/unihm_sampling.hpp"
 #include "model/sampler.hpp"
 
@@ -103,6 +104,7 @@ void export_sets(const std::string& dir, const SyntheticBenchmark& b, const std:
 }
 
 int run_demo(const DemoOptions& options) {
+  check_output_folder(options.out);  // before minutes of work
   DemoOptions o = options;
   o.physical.hoi_bench.seed = o.physical.scene_bench.seed = o.synthetic.seed;
   o.physical.decimals = o.decimals;

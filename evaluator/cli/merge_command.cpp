@@ -7,6 +7,7 @@
 #include "evaluator/cli/score_options.hpp"
 #include "evaluator/physical_shards.hpp"
 #include "evaluator/shards.hpp"
+#include "evaluator/text_file.hpp"
 
 #include <optional>
 
@@ -19,6 +20,7 @@ struct MergeOptions {
 };
 
 int run_merge(const MergeOptions& o) {
+  check_output_folder(o.score.out);
   auto in = load_score_inputs(o.score);
   std::vector<ShardFile> shards = read_shards(o.shards, shard_fingerprint(in->gt, in->models, *in->extractor, in->settings));
   std::optional<PhysicalRows> physical;

@@ -13,6 +13,7 @@
 #include "evaluator/cli/commands.hpp"
 #include "evaluator/cli/progress.hpp"
 #include "evaluator/input_error.hpp"
+#include "evaluator/text_file.hpp"
 #include "evaluator/motion_set.hpp"
 #include "evaluator/unihm_sampling.hpp"
 
@@ -28,12 +29,6 @@ struct SampleCliOptions {
   std::optional<float> guidance, temperature;
   bool greedy = false, top_k_given = false;
 };
-
-void check_output_folder(const std::string& out) {
-  const fs::path parent = fs::absolute(out).parent_path();
-  std::error_code ec;
-  if (!fs::is_directory(parent, ec)) throw InputError(out, "--out", "the output folder does not exist");
-}
 
 std::vector<SampleRequest> build_requests(const SampleCliOptions& o, const Sampler& sampler,
                                           const std::vector<PromptSpec>& prompts, const SceneVoxels* scene,

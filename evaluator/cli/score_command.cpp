@@ -14,6 +14,7 @@
 #include "evaluator/protocol_draws.hpp"
 #include "evaluator/cli/score_options.hpp"
 #include "evaluator/shards.hpp"
+#include "evaluator/text_file.hpp"
 
 namespace unihm::cli {
 
@@ -30,6 +31,7 @@ std::string beside_gt(const ScoreOptions& o, const std::string& folder) {
 }
 
 int run_score(const ScoreOptions& o) {
+  check_output_folder(o.out);
   auto in = load_score_inputs(o);
   ProgressBar bar(!o.quiet);
   const auto progress = [&](int d, int t, const std::string& w) { bar.update(d, t, w); };
