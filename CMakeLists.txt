@@ -93,6 +93,11 @@ if(UNIHM_BUILD_TESTS)
   target_compile_definitions(unihm_tests PRIVATE
     UNIHM_SHARED_TESTDATA="${PROJECT_SOURCE_DIR}/../shared/testdata")
   catch_discover_tests(unihm_tests)
+  # LD_PRELOAD library that makes Debian's Open3D 0.16 rays hit (see the file): the Open3D sign
+  # parity test and scripts/bench_sdf_vs_open3d.py load it from the build folder.
+  add_library(embree_ray_mask_shim MODULE ${PROJECT_SOURCE_DIR}/tests/reference/embree_ray_mask_shim.cpp)
+  target_link_libraries(embree_ray_mask_shim PRIVATE embree ${CMAKE_DL_LIBS})
+  set_target_properties(embree_ray_mask_shim PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 endif()
 
 if(UNIHM_BUILD_BENCH)

@@ -117,20 +117,73 @@ void FaceCandidates::reset(const Eigen::Vector3d& centre, double centre_distance
   blocks_.clear(), face_.clear();
 }
 
-void FaceCandidates::add(unsigned face, const Eigen::Vector3d& offset) {
-  double L = offset.norm();
-  // Below tiny_ the direction is rounding noise (the face could poke out of its half-space by more
-  // than the slack): store the trivial bound 0 instead.
-  if (L <= tiny_) L = 0;
-  const Eigen::Vector3d g = L > 0 ? Eigen::Vector3d(offset * (1.0 / L)) : Eigen::Vector3d::Zero();
-  const std::size_t k = face_.size() % kLanes;
-  if (k == 0) blocks_.resize(blocks_.size() + 4 * kLanes);
-  float* block = blocks_.data() + blocks_.size() - 4 * kLanes;
-  block[k] = static_cast<float>(L);
-  block[kLanes + k] = static_cast<float>(g.x()), block[2 * kLanes + k] = static_cast<float>(g.y());
-  block[3 * kLanes + k] = static_cast<float>(g.z());
-  face_.push_back(face);
-  max_dist_ = std::max(max_dist_, L);
+void FaceCandidates::add_within(const unsigned* faces, const Eigen::Vector3d* offsets, std::size_t count, double radius) {
+  // An offset shorter than tiny_ has a direction that is rounding noise (the face could poke out of
+  // its half-space by more than the slack): such faces get the trivial bound L = 0, g = 0.
+  if (count == 0) return;
+  const double keep2 = radius * radius;
+  std::size_t used = face_.size();
+  face_.resize(used + count);
+  blocks_.resize(4 * kLanes * ((used + count + kLanes - 1) / kLanes));
+  // Eight at a time (square roots and divisions in one instruction each), compressed into staging
+  // arrays, then copied into the blocks.
+  stage_.resize(4 * (count + 8));
+  float* sL = stage_.data();
+  float* sx = sL + count + 8;
+  float* sy = sx + count + 8;
+  float* sz = sy + count + 8;
+  unsigned* sf = face_.data() + used;
+  std::size_t n = 0;
+  const double* o = offsets[0].data();
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  const __m512i idx = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 18, 21);
+  const __m512d k2 = _mm512_set1_pd(keep2), tiny = _mm512_set1_pd(tiny_), zero = _mm512_setzero_pd();
+  __m512d maxv = _mm512_set1_pd(max_dist_);
+  for (std::size_t s0 = 0; s0 < count; s0 += 8) {
+    const int m = static_cast<int>(std::min<std::size_t>(8, count - s0));
+    const __mmask8 live = static_cast<__mmask8>((1u << m) - 1);
+    const double* base = o + 3 * s0;
+    const __m512d x = _mm512_mask_i64gather_pd(zero, live, idx, base, 8);
+    const __m512d y = _mm512_mask_i64gather_pd(zero, live, idx, base + 1, 8);
+    const __m512d z = _mm512_mask_i64gather_pd(zero, live, idx, base + 2, 8);
+    const __m512d n2 = _mm512_fmadd_pd(z, z, _mm512_fmadd_pd(y, y, _mm512_mul_pd(x, x)));
+    const __mmask8 keep = live & _mm512_cmp_pd_mask(n2, k2, _CMP_LE_OQ);
+    __m512d L = _mm512_maskz_sqrt_pd(0xFF, n2);
+    const __mmask8 pos = _mm512_cmp_pd_mask(L, tiny, _CMP_GT_OQ);
+    L = _mm512_maskz_mov_pd(pos, L);
+    const __m512d inv = _mm512_maskz_div_pd(pos, _mm512_set1_pd(1.0), L);
+    maxv = _mm512_mask_max_pd(maxv, keep, maxv, L);
+    _mm256_mask_compressstoreu_ps(sL + n, keep, _mm512_maskz_cvtpd_ps(0xFF, L));
+    _mm256_mask_compressstoreu_ps(sx + n, keep, _mm512_maskz_cvtpd_ps(0xFF, _mm512_mul_pd(x, inv)));
+    _mm256_mask_compressstoreu_ps(sy + n, keep, _mm512_maskz_cvtpd_ps(0xFF, _mm512_mul_pd(y, inv)));
+    _mm256_mask_compressstoreu_ps(sz + n, keep, _mm512_maskz_cvtpd_ps(0xFF, _mm512_mul_pd(z, inv)));
+    _mm256_mask_compressstoreu_epi32(sf + n, keep, _mm256_loadu_si256(reinterpret_cast<const __m256i*>(faces + s0)));
+    n += static_cast<std::size_t>(__builtin_popcount(keep));
+  }
+  alignas(64) double lanes[8];
+  _mm512_store_pd(lanes, maxv);
+  max_dist_ = *std::max_element(lanes, lanes + 8);
+#else
+  for (std::size_t k = 0; k < count; ++k) {
+    const double n2 = offsets[k].squaredNorm();
+    if (!(n2 <= keep2)) continue;
+    double l = std::sqrt(n2);
+    if (l <= tiny_) l = 0;
+    const Eigen::Vector3d g = l > 0 ? Eigen::Vector3d(offsets[k] * (1.0 / l)) : Eigen::Vector3d::Zero();
+    sL[n] = static_cast<float>(l), sx[n] = static_cast<float>(g.x()), sy[n] = static_cast<float>(g.y()), sz[n] = static_cast<float>(g.z());
+    sf[n++] = faces[k];
+    max_dist_ = std::max(max_dist_, l);
+  }
+#endif
+  for (std::size_t k = 0; k < n; ++k) {  // into the blocks
+    const std::size_t at = used + k;
+    float* block = blocks_.data() + 4 * kLanes * (at / kLanes);
+    const std::size_t j = at % kLanes;
+    block[j] = sL[k], block[kLanes + j] = sx[k], block[2 * kLanes + j] = sy[k], block[3 * kLanes + j] = sz[k];
+  }
+  used += n;
+  face_.resize(used);
+  blocks_.resize(4 * kLanes * ((used + kLanes - 1) / kLanes));
 }
 
 void FaceCandidates::finish() {
@@ -214,41 +267,53 @@ double FaceCandidates::refine(const FaceCandidates& parent, const Eigen::Vector3
   double dc = std::numeric_limits<double>::infinity();
   for (const auto& o : offsets) dc = std::min(dc, o.norm());
   reset(c, dc);
-  const double keep2 = (dc + slack) * (dc + slack);
-  for (std::size_t k = 0; k < ids.size(); ++k)
-    if (offsets[k].squaredNorm() <= keep2) add(ids[k], offsets[k]);
+  add_within(ids.data(), offsets.data(), ids.size(), dc + slack);
   finish();
   return dc;
 }
 
-double FaceCandidates::nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap) const {
+double FaceCandidates::nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap, SurfaceHint& hint) const {
   static_assert(kLanes == 16, "the kernels work on blocks of 16 floats");
   const std::size_t nblocks = face_.size() / kLanes;
   const Eigen::Vector3d e = p - centre_;
   const float ex = static_cast<float>(e.x()), ey = static_cast<float>(e.y()), ez = static_cast<float>(e.z());
   const float e2 = static_cast<float>(e.squaredNorm());
-  // Pass 1: the smallest upper bound. Float rounding of the stored bounds is a few ulp of the
-  // largest distance involved; tol covers it generously.
-  const float ub2 = min_upper2(blocks_.data(), nblocks, ex, ey, ez);
+  // The starting limit: the distance to the hint's surface point, else (first point of a cell) the
+  // smallest float upper bound. Float rounding of the stored bounds is a few ulp of the largest
+  // distance involved; tol covers it generously.
   const double tol = 1e-6 * (max_dist_ + std::sqrt(static_cast<double>(e2))) + 1e-30;
   double best2 = std::numeric_limits<double>::infinity();
-  double limit = std::min(std::sqrt(static_cast<double>(std::max(ub2, 0.0f))), cap) + tol;
-  // Pass 2: exact double tests, eight at a time, for the faces whose lower bound is below the best
-  // so far.
+  double limit;
+  if (hint.valid) {  // a point on the surface (the previous point's nearest): a tight start
+    limit = std::min((p - hint.point).norm(), cap) + tol;
+  } else {
+    const float ub2 = min_upper2(blocks_.data(), nblocks, ex, ey, ez);
+    limit = std::min(std::sqrt(static_cast<double>(std::max(ub2, 0.0f))), cap) + tol;
+  }
+  // Exact double tests, eight at a time, for the faces whose lower bound is below the best so far.
   constexpr int W = TriangleLanes::kWidth;
   unsigned pending[W];
-  double d2[W];
+  Eigen::Vector3d off[W];
   int np = 0;
   auto flush = [&] {
-    tris.distances2(p, pending, static_cast<std::size_t>(np), d2);
-    for (int j = 0; j < np; ++j) best2 = std::min(best2, d2[j]);
+    tris.offsets(p, pending, static_cast<std::size_t>(np), off);
+    for (int j = 0; j < np; ++j) {
+      const double d2 = off[j].squaredNorm();
+      if (d2 < best2) best2 = d2, hint.point = p - off[j], hint.valid = true;
+    }
     limit = std::min(std::sqrt(best2), cap) + tol;
     np = 0;
   };
-  for (std::size_t b = 0; b < nblocks; ++b) {
-    unsigned mask = below(blocks_.data() + 64 * b, ex, ey, ez, static_cast<float>(limit));
+  // Four blocks per step against the same limit (a limit tightened mid-step only lets a few more
+  // faces through to the exact test): most steps have no survivor at all.
+  for (std::size_t b = 0; b < nblocks; b += 4) {
+    const float lim = static_cast<float>(limit);
+    std::uint64_t mask = below(blocks_.data() + 64 * b, ex, ey, ez, lim);
+    if (b + 1 < nblocks) mask |= static_cast<std::uint64_t>(below(blocks_.data() + 64 * (b + 1), ex, ey, ez, lim)) << 16;
+    if (b + 2 < nblocks) mask |= static_cast<std::uint64_t>(below(blocks_.data() + 64 * (b + 2), ex, ey, ez, lim)) << 32;
+    if (b + 3 < nblocks) mask |= static_cast<std::uint64_t>(below(blocks_.data() + 64 * (b + 3), ex, ey, ez, lim)) << 48;
     while (mask) {
-      const int j = __builtin_ctz(mask);
+      const int j = __builtin_ctzll(mask);
       mask &= mask - 1;
       pending[np++] = face_[kLanes * b + j];
       if (np == W) flush();

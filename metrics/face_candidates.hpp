@@ -8,8 +8,9 @@
 // so for e = p - c
 //   lower bound  d(p, f) >= L + g.e                  (distance to that half-space)
 //   upper bound  d(p, f) <= |p - q| = sqrt(L^2 + 2 L g.e + |e|^2)
-// A float SIMD pass evaluates both for all candidates; only faces whose lower bound is below the
-// smallest upper bound get the exact double point-triangle test. The bounds carry a float-rounding
+// A query starts from an upper bound (the distance to a nearby point's closest point, else the
+// smallest upper bound over the candidates, one float SIMD pass); only faces whose lower bound is
+// below the best so far get the exact double point-triangle test. The bounds carry a float-rounding
 // slack, so the answer is the exact minimum over all faces.
 #include <cstddef>
 #include <cstdint>
@@ -68,8 +69,9 @@ class FaceCandidates {
 
   // Starts a cell at centre c whose exact distance to the surface is centre_distance.
   void reset(const Eigen::Vector3d& centre, double centre_distance);
-  // offset = c - q for the face's closest point q (point_triangle_offset(c, ...)).
-  void add(unsigned face, const Eigen::Vector3d& offset);
+  // Adds the faces whose offset c - q (q the face's closest point to c, as TriangleSoup::offsets
+  // gives it) is at most radius long.
+  void add_within(const unsigned* faces, const Eigen::Vector3d* offsets, std::size_t count, double radius);
   void finish();  // pads to whole blocks
   std::size_t size() const { return face_.size(); }
   const Eigen::Vector3d& centre() const { return centre_; }
@@ -80,8 +82,14 @@ class FaceCandidates {
   double refine(const FaceCandidates& parent, const Eigen::Vector3d& c, double h, const TriangleSoup& tris,
                 std::vector<unsigned>& ids, std::vector<Eigen::Vector3d>& offsets);
 
+  // A point on the surface near the next query (the last query's closest point): its distance bounds
+  // the next answer from above, so the search starts tight. nearest() updates it.
+  struct SurfaceHint {
+    bool valid = false;
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  };
   // Exact min(distance from p to the surface, cap) for p in the cell.
-  double nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap) const;
+  double nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap, SurfaceHint& hint) const;
 
  private:
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
@@ -91,6 +99,7 @@ class FaceCandidates {
   // them by L for an early exit was measured slower: the sort costs more than the exit saves.)
   std::vector<float> blocks_;
   std::vector<unsigned> face_;
+  std::vector<float> stage_;  // add_within's scratch
 };
 
 }  // namespace unihm

@@ -69,6 +69,7 @@ struct CellScratch {
   std::vector<float> tmp_xyz;
   std::vector<Vec3d> offsets;
   std::vector<RayHit> hits;
+  std::vector<unsigned long long> order;  // Morton key << 32 | point
 };
 
 // A cell or one of its octants: centre (float-representable, so rays start there exactly), half
@@ -307,8 +308,7 @@ void FieldCore::collect_candidates(const Vec3d& c, double radius, FaceCandidates
   rtcPointQuery(scene, &query, &context, collect_callback, &state);
   st.offsets.resize(st.ids.size());  // exact offsets, eight faces at a time
   tris.offsets(c, st.ids.data(), st.ids.size(), st.offsets.data());
-  for (std::size_t k = 0; k < st.ids.size(); ++k)
-    if (st.offsets[k].squaredNorm() <= radius * radius) out.add(st.ids[k], st.offsets[k]);
+  out.add_within(st.ids.data(), st.offsets.data(), st.ids.size(), radius);
 }
 
 double FieldCore::closest_distance(const float* p, float cap) const {
@@ -420,6 +420,22 @@ void FieldCore::run_cell(const CellGrid& grid, long long cell, unsigned* ids, fl
   run_node(root, ids, xyz, count, q, out, st);
 }
 
+// The node's first `count` points ordered along a Morton curve over its 8 x 8 x 8 sub-cubes (ties by
+// index, so the order is deterministic): keys are code << 32 | point.
+void morton_order(const QueryNode& node, const float* xyz, std::size_t count, std::vector<unsigned long long>& keys) {
+  keys.resize(count);
+  const double scale = 8.0 / (2 * node.half);
+  for (std::size_t k = 0; k < count; ++k) {
+    int cube[3];
+    for (int a = 0; a < 3; ++a) cube[a] = std::clamp(static_cast<int>((xyz[3 * k + a] - (node.c[a] - node.half)) * scale), 0, 7);
+    unsigned code = 0;
+    for (int bit = 2; bit >= 0; --bit)
+      for (int a = 0; a < 3; ++a) code = code << 1 | ((cube[a] >> bit) & 1);
+    keys[k] = static_cast<unsigned long long>(code) << 32 | k;
+  }
+  std::sort(keys.begin(), keys.end());
+}
+
 // The points of one node. The sign: the balls B(p, d(p)) and B(c, d(c)) hold no surface, so when
 // they overlap (|p - c| < d(p) + d(c)) p is on the centre's side; only points near the surface and
 // away from the centre cast rays. The relative margins (1e-9) are far above double rounding.
@@ -481,7 +497,16 @@ void FieldCore::run_node(QueryNode& node, unsigned* ids, float* xyz, std::size_t
     }
     return;
   }
-  for (std::size_t k = 0; k < m; ++k) {
+  // In Morton order each point's closest point is a tight first bound for the next (FaceCandidates::SurfaceHint).
+  morton_order(node, xyz, m, st.order);
+  FaceCandidates::SurfaceHint hint;
+  struct Signed {  // the last point given a sign: its empty ball B(p, d) is a second anchor
+    Vec3d p = Vec3d::Zero();
+    double d = 0;
+    bool in = false, valid = false;
+  } last;
+  for (const unsigned long long key : st.order) {
+    const std::size_t k = key & 0xFFFFFFFFu;
     const float* pf = xyz + 3 * k;
     const Vec3d p(pf[0], pf[1], pf[2]);
     const double en = (p - node.c).norm();
@@ -489,15 +514,18 @@ void FieldCore::run_node(QueryNode& node, unsigned* ids, float* xyz, std::size_t
     // Outside-only cap: a known inside point gets its full depth at once; an unknown one is searched
     // with the cap first (min(d, cap) is exact) and again without it only if it turns out inside.
     const double cap = q.cap_outside_only && known && node_inside(node, q, st) ? inf : q.cap;
-    double d = list.nearest(p, tris, cap);  // d is a lower bound of the distance when capped
+    double d = list.nearest(p, tris, cap, hint);  // d is a lower bound of the distance when capped
     bool in = false;
     if (q.sign && d > 0) {
       if (known || (usable && en < (d + node.dc) * (1 - 1e-9)))
         in = node_inside(node, q, st);
+      else if (last.valid && (p - last.p).norm() < (d + last.d) * (1 - 1e-9))
+        in = last.in;  // Morton neighbours are close: this spares most of the remaining rays
       else
         in = inside_parity(pf, *q.dirs, st.hits);
     }
-    if (q.cap_outside_only && in && d >= cap) d = list.nearest(p, tris, inf);
+    if (q.cap_outside_only && in && d >= cap) d = list.nearest(p, tris, inf, hint);
+    if (q.sign && d > 0) last = {p, d, in, true};
     out[ids[k]] = static_cast<float>(in ? -d : d);
   }
 }

@@ -17,9 +17,12 @@ RaycastingScene calls take nthreads (its own TBB pool), given --threads too.
 
     /usr/bin/python3 scripts/bench_sdf_vs_open3d.py --build-dir build --threads 2
 
-The script also says whether Open3D's rays work on this machine: when they miss everything (the
-Debian 0.16.1 build against Embree 3.13.5 does here), its compute_signed_distance skips the cost of
-its inside test, so the ratio understates unihm_eval's lead.
+Debian's Open3D 0.16.1 misses every ray in a plain process (it casts with ray mask 0 against a
+Debian Embree built with ray masks), which would make its inside test free. So the script re-runs
+itself with the test-only fix <build-dir>/embree_ray_mask_shim.so preloaded
+(tests/reference/embree_ray_mask_shim.cpp, built with the tests): Open3D then pays for its own
+one-ray inside test, as it does with its own wheels. --no-ray-fix measures the broken state instead.
+The first lines say whether Open3D's rays work and how many signs differ from unihm_eval's.
 """
 import argparse
 import os
@@ -38,6 +41,8 @@ def parse_args():
     p.add_argument("--points", type=int, default=120 * 10475,
                    help="query points (default 1,257,000: one 120-frame window of 10,475 vertices)")
     p.add_argument("--repeats", type=int, default=5, help="timed runs of each call (median)")
+    p.add_argument("--no-ray-fix", action="store_true",
+                   help="do not preload embree_ray_mask_shim.so (Debian's Open3D then misses every ray)")
     return p.parse_args()
 
 
@@ -58,8 +63,22 @@ def median_times(ours, theirs, repeats):
     return statistics.median(t_ours), (statistics.median(t_theirs) if t_theirs else None)
 
 
+def preload_ray_fix(args):
+    """Re-runs this script with the ray-mask fix preloaded, when it is built and not loaded yet."""
+    shim = pathlib.Path(args.build_dir).resolve() / "embree_ray_mask_shim.so"
+    loaded = os.environ.get("LD_PRELOAD", "")
+    if args.no_ray_fix or shim.name in loaded:
+        return
+    if not shim.exists():
+        print(f"note: {shim} is not built (it comes with the tests): Open3D may miss every ray", flush=True)
+        return
+    env = dict(os.environ, LD_PRELOAD=f"{shim}:{loaded}" if loaded else str(shim))
+    os.execve(sys.executable, [sys.executable, *sys.argv], env)
+
+
 def main():
     args = parse_args()
+    preload_ray_fix(args)
     os.environ["OMP_NUM_THREADS"] = str(args.threads)
     sys.path.insert(0, str(pathlib.Path(args.build_dir) / "python"))
     import numpy as np
@@ -82,6 +101,8 @@ def main():
     ours_sd = mesh.signed_distance(points)  # warm-up and a sanity check against Open3D
     theirs_sd = scene.compute_signed_distance(query, nthreads=args.threads).numpy()
     max_diff = float(np.max(np.abs(np.abs(ours_sd) - np.abs(theirs_sd))))
+    away = np.abs(theirs_sd) > 1e-3
+    sign_diff = int(np.count_nonzero(away & ((ours_sd < 0) != (theirs_sd < 0))))
 
     runs = [
         ("signed distance", lambda: scene.compute_signed_distance(query, nthreads=args.threads),
@@ -91,9 +112,10 @@ def main():
     ]
     print(f"mesh: icosphere, {len(mesh.faces)} faces; points: {args.points}; threads: {args.threads} "
           f"(OMP_NUM_THREADS, Open3D nthreads); repeats: {args.repeats} (median)")
-    print(f"open3d {o3d.__version__}: rays {'work' if rays_work else 'MISS EVERYTHING (its sign test is free here)'}; "
+    fix = "with the ray-mask fix preloaded" if "embree_ray_mask_shim" in os.environ.get("LD_PRELOAD", "") else "as packaged"
+    print(f"open3d {o3d.__version__} ({fix}): rays {'work' if rays_work else 'MISS EVERYTHING (its sign test is free here)'}; "
           f"max | |d_unihm| - |d_open3d| | = {max_diff:.2e} m; inside fraction unihm {np.mean(ours_sd < 0):.3f}, "
-          f"open3d {np.mean(theirs_sd < 0):.3f}")
+          f"open3d {np.mean(theirs_sd < 0):.3f}; signs differing where |d| > 1 mm: {sign_diff}")
     for name, theirs, ours in runs:
         t_ours, t_theirs = median_times(ours, theirs, args.repeats)
         line = f"{name:28s} unihm_eval {t_ours:8.3f} s ({args.points / t_ours / 1e6:6.2f} M points/s)"

@@ -1,23 +1,24 @@
-"""unihm_eval.Mesh distances against Open3D 0.16's RaycastingScene (an independent Embree-based
-implementation: its own closest-point callback and a single-ray inside test), and signs against a
-numpy generalised winding number (tests/reference/winding_number.py).
+"""unihm_eval.Mesh distances and signs against Open3D 0.16's RaycastingScene (an independent
+Embree-based implementation: its own closest-point callback and a single-ray inside test), and signs
+against a numpy generalised winding number (tests/reference/winding_number.py).
 
 Tolerances (every mesh: a box, a 64 x 32 torus, a 20,480-face icosphere; 20,000 random points within
 0.3 m of the bounding box, float32):
   distance / |signed distance|   within 1e-5 m of compute_distance
   sign                           identical to compute_signed_distance wherever |d| > 1e-3 m, and
                                  identical to the numpy winding number (2,000 of the points)
-Open3D's signs are only compared when its rays work: the Debian python3-open3d 0.16.1 build against
-Debian Embree 3.13.5 misses every ray here (cast_rays gives t_hit = inf through a box, so
-compute_signed_distance is never negative); that comparison is then skipped with this reason, and
-the numpy reference still checks every sign.
+Debian's python3-open3d 0.16.1 misses every ray in a plain process (it casts with ray mask 0 against
+a Debian Embree built with ray masks), so its signed distances come from a child process with the
+test-only fix tests/reference/embree_ray_mask_shim.cpp preloaded (tests/reference/
+open3d_signed_distance.py); without that library the Open3D sign test fails, naming it.
 Skipped, saying why, when open3d cannot be imported (CI installs python3-open3d).
 """
 import numpy as np
 import pytest
 
 import unihm_eval as u
-from reference import winding_number
+from conftest import BUILD
+from reference import open3d_signed_distance, winding_number
 
 o3d = pytest.importorskip("open3d", reason="open3d (Debian python3-open3d) is not importable: no Open3D parity")
 
@@ -35,13 +36,6 @@ def open3d_scene(mesh):
     return scene
 
 
-def open3d_rays_work():
-    """True when Open3D's ray queries hit: a ray from a box's centre must leave through a side."""
-    box = u.box_mesh([1.0, 1.0, 1.0])
-    rays = o3d.core.Tensor(np.array([[0, 0, 0, 1, 0.1, 0.05]], np.float32))
-    return bool(np.isfinite(open3d_scene(box).cast_rays(rays)["t_hit"].numpy()[0]))
-
-
 def points_around(mesh, count, seed, margin=0.3):
     lo, hi = mesh.vertices.min(axis=0) - margin, mesh.vertices.max(axis=0) + margin
     return np.random.default_rng(seed).uniform(lo, hi, (count, 3)).astype(np.float32)
@@ -54,9 +48,12 @@ def case(request):
     assert mesh.is_closed
     scene = open3d_scene(mesh)
     p = points_around(mesh, 20000, seed=len(request.param))
+    try:
+        theirs_sd = open3d_signed_distance.signed_distance(mesh.vertices, mesh.faces, p, BUILD)
+    except open3d_signed_distance.Unavailable as e:
+        theirs_sd = str(e)  # test_signs_match_open3d fails with it; the distance tests still run
     return (request.param, mesh, p, mesh.distance(p), mesh.signed_distance(p),
-            scene.compute_distance(o3d.core.Tensor(p)).numpy(),
-            scene.compute_signed_distance(o3d.core.Tensor(p)).numpy())
+            scene.compute_distance(o3d.core.Tensor(p)).numpy(), theirs_sd)
 
 
 def test_distance_matches_open3d(case):
@@ -78,9 +75,8 @@ def test_signs_match_numpy_winding_number(case):
 
 def test_signs_match_open3d(case):
     _, _, p, _, got_sd, want_d, want_sd = case
-    if not open3d_rays_work():
-        pytest.skip("this open3d build misses every ray (cast_rays t_hit = inf through a box), so its "
-                    "compute_signed_distance is never negative: signs checked against numpy only")
+    if isinstance(want_sd, str):
+        pytest.fail(f"no Open3D signs to compare with: {want_sd}")
     far = np.abs(want_d) > 1e-3
     inside = got_sd < 0
     assert inside[far].sum() > 500, "too few inside points to test signs"
