@@ -1,39 +1,87 @@
 #!/usr/bin/env python3
-"""Train the embedded text-motion evaluator of the synthetic benchmark (Guo et al.'s architecture at
-smaller widths, contrastive training) and write it as a safetensors file unihm-eval loads.
+"""Train an embedded evaluator of the synthetic benchmark (Guo et al.'s architecture at smaller widths,
+contrastive training) and write it as a safetensors file unihm-eval loads. --set picks the sequences:
+  t2m  text-to-motion TRAIN split (make_synthetic_benchmark)   -> evaluator/weights/synthetic_t2m_evaluator.safetensors
+  hoi  human-object and in-scene TRAIN sequences (demo Tables II and III; human joints at 30 fps ->
+       263-d features: objects and scenes are scored by the physical metrics, not by the embedding)
+                                                               -> evaluator/weights/synthetic_hoi_evaluator.safetensors
 
-    /usr/bin/python3 tools/train_synthetic_evaluator.py --build-dir build \
-        --out evaluator/weights/synthetic_t2m_evaluator.safetensors
+    /usr/bin/python3 tools/train_synthetic_evaluator.py --build-dir build --train-motions 4096 --epochs 12
+    /usr/bin/python3 tools/train_synthetic_evaluator.py --build-dir build --set hoi
 
 Reproducible: one --seed drives the data order, crops and initialisation (torch on CPU, fixed thread
-count). Only the TRAIN split is used for training and for the normalisation statistics; the test split
-the demo scores is drawn from disjoint generator seeds and is only scored at the end, for the record.
-The networks are tests/reference/t2m_evaluator_torch.py (the PyTorch twin used for parity); word vectors
-are learned with them and stored in the file (text_vocab.vectors, words in the metadata).
+count). Only TRAIN sequences are used for training and for the normalisation statistics; the test
+splits the demo scores come from disjoint generator seeds (t2m: scored at the end, for the record;
+hoi: the sets come from `unihm-eval demo --export-only` with the demo's benchmark seed and the sizes
+below, so its test splits are never seen). The networks are tests/reference/t2m_evaluator_torch.py
+(the PyTorch twin used for parity); word vectors are learned with them and stored in the file
+(text_vocab.vectors, words in the metadata).
 """
 import argparse
 import json
 import pathlib
+import subprocess
 import sys
+import tempfile
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
+OUT = {"t2m": "evaluator/weights/synthetic_t2m_evaluator.safetensors",
+       "hoi": "evaluator/weights/synthetic_hoi_evaluator.safetensors"}
+EPOCHS = {"t2m": 24, "hoi": 10}
 
 
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--build-dir", default="build")
-    p.add_argument("--out", default=str(ROOT / "evaluator/weights/synthetic_t2m_evaluator.safetensors"))
-    p.add_argument("--train-motions", type=int, default=6144)
+    p.add_argument("--set", choices=sorted(OUT), default="t2m", help="which sequences to train on (default t2m)")
+    p.add_argument("--build-dir", default="build", help="where the unihm_eval module (python/) and unihm-eval are")
+    p.add_argument("--cli", default=None, help="unihm-eval executable for --set hoi (default: BUILD_DIR/unihm-eval)")
+    p.add_argument("--out", default=None, help="output file (default: the committed one for --set)")
+    p.add_argument("--train-motions", type=int, default=6144, help="t2m training motions")
+    p.add_argument("--hoi-train", type=int, default=600, help="hoi: human-object training sequences")
+    p.add_argument("--scene-train", type=int, default=300, help="hoi: in-scene training sequences")
     p.add_argument("--benchmark-seed", type=int, default=2024, help="the demo's generator seed")
-    p.add_argument("--epochs", type=int, default=24)
+    p.add_argument("--epochs", type=int, default=None, help="default: 24 for t2m, 10 for hoi")
     p.add_argument("--batch-size", type=int, default=64)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--width", type=int, default=128, help="hidden and embedding width")
     p.add_argument("--word-dim", type=int, default=64)
     p.add_argument("--margin", type=float, default=10.0)
-    return p.parse_args()
+    args = p.parse_args()
+    args.out = args.out or str(ROOT / OUT[args.set])
+    args.epochs = args.epochs or EPOCHS[args.set]
+    return args
+
+
+def t2m_sequences(u, args):
+    """(joints per training motion, captions per motion, the test split for the record)."""
+    bench = u.make_synthetic_benchmark(train_motions=args.train_motions, test_motions=1024, seed=args.benchmark_seed)
+    train = bench["train"]
+    joints = [train["joints"][i, :train["lengths"][i]] for i in range(len(train["lengths"]))]
+    return joints, [list(t) for t in train["texts"]], bench["test"]
+
+
+def hoi_sequences(args, build):
+    """(joints, captions) of the HOI and scene TRAIN sets the demo would generate."""
+    import numpy as np
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([args.cli or str(build / "unihm-eval"), "demo", "--export-only", "--export", tmp, "--train", "40",
+                        "--test", "40", "--hoi-train", str(args.hoi_train), "--hoi-test", "40", "--scene-train",
+                        str(args.scene_train), "--scene-test", "40", "--benchmark-seed", str(args.benchmark_seed)],
+                       check=True)
+        sets = [np.load(f"{tmp}/{part}/train.npz") for part in ("hoi", "scene")]
+        joints = [s["joints"][i, :s["lengths"][i]] for s in sets for i in range(len(s["lengths"]))]
+        texts = [list(t) for s in sets for t in s["texts"]]
+    return joints, texts
+
+
+def metadata(args, vocab):
+    common = {"format": "unihm t2m evaluator", "trained_by": f"tools/train_synthetic_evaluator.py --set {args.set}",
+              "benchmark_seed": str(args.benchmark_seed)}
+    sizes = ({"train_motions": str(args.train_motions)} if args.set == "t2m" else
+             {"hoi_train": str(args.hoi_train), "scene_train": str(args.scene_train)})
+    return {**common, **sizes, "seed": str(args.seed), "epochs": str(args.epochs), "text_vocab.words": json.dumps(vocab)}
 
 
 def main():
@@ -44,24 +92,23 @@ def main():
     import numpy as np
     import torch
     import unihm_eval as u
+    from reference import safetensors_io
     from reference import t2m_evaluator_torch as twin
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
 
-    bench = u.make_synthetic_benchmark(train_motions=args.train_motions, test_motions=1024, seed=args.benchmark_seed)
-    train, test = bench["train"], bench["test"]
-
-    def features_of(s):
-        return [u.features_from_joints(s["joints"][i, :s["lengths"][i]]) for i in range(len(s["lengths"]))]
-
-    train_feats = features_of(train)
+    if args.set == "t2m":
+        joints, texts, test = t2m_sequences(u, args)
+    else:
+        (joints, texts), test = hoi_sequences(args, build), None
+    train_feats = [u.features_from_joints(j) for j in joints]
     frames = np.concatenate(train_feats)
     mean = frames.mean(0).astype(np.float32)
     std = np.maximum(frames.std(0), 1e-2).astype(np.float32)  # floor: near-constant dims (contacts, padding)
 
-    vocab = u.synthetic_vocabulary([list(t) for t in train["texts"]])
+    vocab = u.synthetic_vocabulary(texts)
     onehot = u.WordVectorizer(np.eye(len(vocab), dtype=np.float32), vocab)  # encodes rows as one-hots
 
     def encode(captions):
@@ -90,9 +137,7 @@ def main():
             lengths[b] = n
         return batch, lengths
 
-    def embed(batch, lengths, captions, train_mode):
-        for m in (movement, motion, text):
-            m.train(train_mode)
+    def embed(batch, lengths, captions):
         order = np.argsort(-lengths, kind="stable")
         mov = movement(torch.from_numpy(batch[order])[..., :-4])
         m_emb = motion(mov, torch.from_numpy(lengths[order] // 4))
@@ -104,14 +149,16 @@ def main():
 
     n = len(train_feats)
     t0 = time.time()
+    for m in (movement, motion, text):
+        m.train(True)
     for epoch in range(args.epochs):
         perm = rng.permutation(n)
         total = 0.0
         for s in range(0, n - args.batch_size + 1, args.batch_size):
             idx = perm[s:s + args.batch_size]
             batch, lengths = crop_batch(train_feats, idx)
-            captions = [train["texts"][i][rng.integers(0, train["texts"].shape[1])] for i in idx]
-            t_emb, m_emb = embed(batch, lengths, captions, True)
+            captions = [texts[i][rng.integers(0, len(texts[i]))] for i in idx]
+            t_emb, m_emb = embed(batch, lengths, captions)
             pos_d = (t_emb - m_emb).norm(dim=1)
             shift = int(rng.integers(1, len(idx)))
             neg_d = (t_emb - m_emb.roll(shift, 0)).norm(dim=1)
@@ -125,20 +172,18 @@ def main():
 
     for m in (movement, motion, text):
         m.eval()
-    metadata = {"format": "unihm t2m evaluator", "trained_by": "tools/train_synthetic_evaluator.py",
-                "benchmark_seed": str(args.benchmark_seed), "train_motions": str(args.train_motions),
-                "seed": str(args.seed), "epochs": str(args.epochs), "text_vocab.words": json.dumps(vocab)}
     tensors = twin.state_tensors(movement, motion, text)
     tensors["meta.mean"], tensors["meta.std"] = mean, std
     tensors["text_vocab.vectors"] = words.weight.detach().numpy().astype(np.float32)
-    from reference import safetensors_io
     pathlib.Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    safetensors_io.save_file(tensors, args.out, metadata)
+    safetensors_io.save_file(tensors, args.out, metadata(args, vocab))
     print(f"wrote {args.out} ({pathlib.Path(args.out).stat().st_size / 1e6:.2f} MB)")
+    if test is None:
+        return
 
-    # For the record only: R-precision of the test split through the C++ evaluator.
+    # For the record only: R-precision of the t2m test split through the C++ evaluator.
     ev = u.T2MEvaluator(args.out)
-    test_feats = features_of(test)
+    test_feats = [u.features_from_joints(test["joints"][i, :test["lengths"][i]]) for i in range(len(test["lengths"]))]
     batch, lengths = crop_batch(test_feats, np.arange(len(test_feats)))
     m_emb = ev.motion_embeddings(batch, lengths)
     vec = u.WordVectorizer(tensors["text_vocab.vectors"], vocab)

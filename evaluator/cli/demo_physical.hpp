@@ -22,7 +22,7 @@ struct DemoPhysicalOptions {
   HoiBenchmarkOptions hoi_bench;
   SceneBenchmarkOptions scene_bench;
   // 'embedded' = evaluator/weights/synthetic_hoi_evaluator.safetensors (trained on these sequences
-  // by tools/train_synthetic_hoi_evaluator.py), or kinetic / geometric / a file.
+  // by tools/train_synthetic_evaluator.py --set hoi), or kinetic / geometric / a file.
   std::string features = "embedded";
   float noise_cm = 1.0f;
   float into_body_m = 0.12f;
