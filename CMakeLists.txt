@@ -17,6 +17,12 @@ if(UNIHM_NATIVE)
   add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# GCC 12's AVX-512 headers build their "undefined" registers as `__m512 __Y = __Y;`, which its own
+# -Wmaybe-uninitialized then reports wherever Eigen's packets inline them (about 900 false warnings
+# per build; GCC bug 105593). Debian 12's compiler is GCC 12.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12 AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)

@@ -25,7 +25,7 @@ struct HoiObject {
   double half_gap = 0;    // chair: inner face of an armrest (|x|); suitcase: handle tube radius
   double seat_height = 0; // chair: top of the seat; seat front face at z = seat_front
   double seat_front = 0, seat_back = 0;  // chair: z extent of the seat block
-  TriangleMesh mesh;
+  TriangleMesh mesh{};
 };
 
 // The objects, in a fixed order: box_small, box_medium, box_large, table, chair, suitcase.

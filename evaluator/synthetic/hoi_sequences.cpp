@@ -45,7 +45,7 @@ struct FrameSpec {
   Key key;
   std::array<V3, 2> ankle;  // world
   std::array<bool, 2> hold{true, true};
-  std::array<V3, 2> grip;   // object-frame hand targets
+  std::array<V3, 2> grip{};   // object-frame hand targets
   double swing = 0;
   bool side_grip = false;   // hands on the object's sides: elbows out
 };
