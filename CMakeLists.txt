@@ -50,28 +50,43 @@ target_compile_definitions(unihm_model PUBLIC ${UNIHM_EIGEN_DEFS})
 find_package(ZLIB REQUIRED)  # gzip'd BPE merges files (CLIP)
 target_link_libraries(unihm_model PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
-# Floor 2: the evaluator core (data model, files, features, protocol) and reports.
+# Floor 1: file formats and the motion-set data model.
+file(GLOB UNIHM_IO_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/io/*.cpp)
+add_library(unihm_io STATIC ${UNIHM_IO_SRC})
+find_package(tinyobjloader REQUIRED)
+target_link_libraries(unihm_io PUBLIC unihm_metrics tinyobjloader::tinyobjloader fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
+
+# Floor 2: the evaluator (protocol, features, physical scoring, the sampler bridge).
 file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/evaluator/*.cpp ${PROJECT_SOURCE_DIR}/evaluator/synthetic/*.cpp
-  ${PROJECT_SOURCE_DIR}/reports/*.cpp)
+  ${PROJECT_SOURCE_DIR}/evaluator/*.cpp ${PROJECT_SOURCE_DIR}/evaluator/features/*.cpp
+  ${PROJECT_SOURCE_DIR}/evaluator/physical/*.cpp)
 add_library(unihm_evaluator STATIC ${UNIHM_EVALUATOR_SRC})
 target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSION}"
-  PRIVATE UNIHM_EMBEDDED_EVALUATOR="${PROJECT_SOURCE_DIR}/evaluator/weights/synthetic_t2m_evaluator.safetensors")
-find_package(tinyobjloader REQUIRED)
-target_link_libraries(unihm_evaluator PUBLIC unihm_metrics unihm_model tinyobjloader::tinyobjloader fmt::fmt nlohmann_json::nlohmann_json libzip::zip)
+  PRIVATE UNIHM_EMBEDDED_EVALUATOR="${PROJECT_SOURCE_DIR}/benchmark/weights/synthetic_t2m_evaluator.safetensors")
+target_link_libraries(unihm_evaluator PUBLIC unihm_io unihm_model)
 
+# Floor 3: reports (tables, HTML, the SQLite history), adapters from other systems' outputs, and the
+# embedded synthetic benchmark.
 find_package(SQLite3 REQUIRED)
-target_link_libraries(unihm_evaluator PUBLIC SQLite::SQLite3)
+file(GLOB UNIHM_REPORTS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/reports/*.cpp)
+add_library(unihm_reports STATIC ${UNIHM_REPORTS_SRC})
+target_link_libraries(unihm_reports PUBLIC unihm_evaluator SQLite::SQLite3)
 
-# Floor 3: adapters from other systems' outputs to motion sets.
 file(GLOB UNIHM_BASELINES_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/baselines/*.cpp)
 add_library(unihm_baselines STATIC ${UNIHM_BASELINES_SRC})
 target_link_libraries(unihm_baselines PUBLIC unihm_evaluator)
 
-# Floor 4: the command-line face.
-file(GLOB UNIHM_CLI_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/evaluator/cli/*.cpp)
+file(GLOB UNIHM_BENCHMARK_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/benchmark/*.cpp)
+add_library(unihm_benchmark STATIC ${UNIHM_BENCHMARK_SRC})
+target_link_libraries(unihm_benchmark PUBLIC unihm_evaluator)
+
+# Floor 4: the faces. Everything below, for the tool, the module, the tests and the benchmarks.
+add_library(unihm_all INTERFACE)
+target_link_libraries(unihm_all INTERFACE unihm_reports unihm_baselines unihm_benchmark)
+
+file(GLOB UNIHM_CLI_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.cpp)
 add_executable(unihm-eval ${UNIHM_CLI_SRC})
-target_link_libraries(unihm-eval PRIVATE unihm_baselines CLI11::CLI11)
+target_link_libraries(unihm-eval PRIVATE unihm_all CLI11::CLI11)
 target_compile_definitions(unihm-eval PRIVATE
   UNIHM_EMBEDDED_SAMPLER="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic.safetensors"
   UNIHM_EMBEDDED_SAMPLER_HOI="${PROJECT_SOURCE_DIR}/model/weights/unihm_synthetic_hoi.safetensors"
@@ -85,7 +100,7 @@ if(UNIHM_BUILD_PYTHON)
   find_package(pybind11 REQUIRED CONFIG)
   file(GLOB UNIHM_BINDINGS_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/*.cpp)
   pybind11_add_module(unihm_eval ${UNIHM_BINDINGS_SRC})
-  target_link_libraries(unihm_eval PRIVATE unihm_baselines)
+  target_link_libraries(unihm_eval PRIVATE unihm_all)
   set_target_properties(unihm_eval PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 endif()
 
@@ -95,7 +110,7 @@ if(UNIHM_BUILD_TESTS)
   include(Catch)
   file(GLOB UNIHM_TEST_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/test_*.cpp)
   add_executable(unihm_tests ${UNIHM_TEST_SRC})
-  target_link_libraries(unihm_tests PRIVATE unihm_baselines Catch2::Catch2WithMain)
+  target_link_libraries(unihm_tests PRIVATE unihm_all Catch2::Catch2WithMain)
   target_compile_definitions(unihm_tests PRIVATE
     UNIHM_SHARED_TESTDATA="${PROJECT_SOURCE_DIR}/../shared/testdata")
   catch_discover_tests(unihm_tests)
@@ -110,5 +125,5 @@ if(UNIHM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   file(GLOB UNIHM_BENCH_SRC CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.cpp)
   add_executable(unihm_bench ${UNIHM_BENCH_SRC})
-  target_link_libraries(unihm_bench PRIVATE unihm_baselines benchmark::benchmark_main)
+  target_link_libraries(unihm_bench PRIVATE unihm_all benchmark::benchmark_main)
 endif()

@@ -9,9 +9,9 @@
 #include <fstream>
 
 #include "baselines/joint_sequences.hpp"
-#include "evaluator/caption_tokens.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
+#include "evaluator/features/caption_tokens.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
 
 namespace fs = std::filesystem;
 

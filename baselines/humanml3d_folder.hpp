@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm::baselines {
 

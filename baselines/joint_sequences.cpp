@@ -9,8 +9,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
 
 namespace fs = std::filesystem;
 

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm::baselines {
 

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
-#include "evaluator/npy.hpp"
+#include "io/motion_set.hpp"
+#include "io/npy.hpp"
 
 namespace unihm::baselines {
 

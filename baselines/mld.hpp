@@ -9,7 +9,7 @@
 // joint_sequences.hpp.
 #include <string>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm::baselines {
 

@@ -9,7 +9,7 @@
 #include <tuple>
 
 #include "baselines/joint_sequences.hpp"
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm::baselines {
 

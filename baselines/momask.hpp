@@ -12,7 +12,7 @@
 // the prompt of sample k; a trailing `#<integer>` (gen_t2m.py's length field) is removed.
 #include <string>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm::baselines {
 

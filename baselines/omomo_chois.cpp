@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/input_error.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm::baselines {
 namespace {

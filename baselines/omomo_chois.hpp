@@ -11,7 +11,7 @@
 //   obj_rot (T, 3, 3)      object rotation matrices       }
 //   obj_trans (T, 3)       or (T, 3, 1)                   }
 //   obj_scale (T,), (1,) or a scalar (default 1)
-// 30 fps. The object is placed as world = s R v + t (PROTOCOL.md 3), v in the object's own mesh file.
+// 30 fps. The object is placed as world = s R v + t (docs/protocol.md 3), v in the object's own mesh file.
 //
 // Conversion z-up -> y-up by C = rotation of -90 deg about x, (x, y, z) -> (x, z, -y) (floor z = 0 ->
 // y = 0): joints' = C joints; root_orient' = C R_root (an orientation: body frame -> world);
@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
-#include "evaluator/npz.hpp"
+#include "io/motion_set.hpp"
+#include "io/npz.hpp"
 
 namespace unihm::baselines {
 

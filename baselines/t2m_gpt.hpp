@@ -8,7 +8,7 @@
 // `<name>_pred.npy` (each non-blank line one caption); see attach_captions in joint_sequences.hpp.
 #include <string>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm::baselines {
 

@@ -1,4 +1,4 @@
-// Google Benchmark: the object metrics of one 120-frame window (PROTOCOL.md 3) for 10,475 body
+// Google Benchmark: the object metrics of one 120-frame window (docs/protocol.md 3) for 10,475 body
 // points a frame (SMPL-X's vertex count) against a closed 20,480-face torus the body carries.
 //
 // Body: points sampled uniformly on the surfaces of 8 capsules (torso, head, arms, legs), the hands
@@ -6,7 +6,7 @@
 // over the window, so contact and penetration vary from frame to frame. Counters report what the
 // scene looks like: inside_fraction (points inside the torus) and near_fraction (within 5 cm).
 //
-// BM_PhysicalWindow_*: the calls evaluator/physical_metrics.cpp makes per window with the exact SDF:
+// BM_PhysicalWindow_*: the calls evaluator/physical/physical_metrics.cpp makes per window with the exact SDF:
 // signed distance with a 5 cm cap outside (exact depth inside), contact_ratio from |d| <= 5 cm,
 // contact_chois (two hand points vs the mesh vertices), penetration, collision_omomo and
 // collision_object. Field construction (once per object in the evaluator) is measured apart.

@@ -2,7 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include "evaluator/protocol.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
+#include "benchmark/benchmark.hpp"
 
 namespace {
 

@@ -10,7 +10,7 @@
 
 #include <unistd.h>
 
-#include "evaluator/t2m_evaluator.hpp"
+#include "evaluator/features/t2m_evaluator.hpp"
 #include "model/safetensors.hpp"
 
 namespace {

@@ -1,5 +1,5 @@
 // Action families of the synthetic benchmark: names and the distribution of their parameters.
-#include "evaluator/synthetic/actions.hpp"
+#include "benchmark/actions.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/synthetic/rng.hpp"
-#include "evaluator/synthetic/skeleton.hpp"
+#include "benchmark/rng.hpp"
+#include "benchmark/skeleton.hpp"
 
 namespace unihm::synthetic {
 

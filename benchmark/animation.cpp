@@ -15,7 +15,7 @@
 
 #include <Eigen/Geometry>
 
-#include "evaluator/synthetic/actions.hpp"
+#include "benchmark/actions.hpp"
 
 namespace unihm::synthetic {
 namespace {

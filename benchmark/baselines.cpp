@@ -18,8 +18,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "evaluator/synthetic/benchmark.hpp"
-#include "evaluator/synthetic/rng.hpp"
+#include "benchmark/benchmark.hpp"
+#include "benchmark/rng.hpp"
 
 namespace unihm {
 namespace {

@@ -1,14 +1,14 @@
 // make_synthetic_benchmark: per-motion seeds derive_seed(options.seed, split, index) (split 1 train,
 // 2 test), so motions are generated in parallel and the sets do not depend on the thread count.
 // Family of motion i = i mod (number of families), so every family is equally present.
-#include "evaluator/synthetic/benchmark.hpp"
+#include "benchmark/benchmark.hpp"
 
 #include <stdexcept>
 #include <string>
 
-#include "evaluator/synthetic/actions.hpp"
-#include "evaluator/synthetic/captions.hpp"
-#include "evaluator/synthetic/rng.hpp"
+#include "benchmark/actions.hpp"
+#include "benchmark/captions.hpp"
+#include "benchmark/rng.hpp"
 
 namespace unihm {
 namespace {

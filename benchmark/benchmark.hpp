@@ -1,12 +1,12 @@
 #pragma once
 // The embedded synthetic benchmark: a deterministic procedural generator of text-annotated motions
-// on the 22-joint skeleton (PROTOCOL.md 1.8 order) at 20 fps, a train/test split, and the demo's
+// on the 22-joint skeleton (docs/protocol.md 1.8 order) at 20 fps, a train/test split, and the demo's
 // reference baselines. No downloads, no weights.
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm {
 

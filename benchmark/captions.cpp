@@ -1,6 +1,6 @@
 // Caption templates. A template is a sentence with {slots}; each slot has several wordings, drawn
 // per caption. Templates of one motion are drawn without replacement.
-#include "evaluator/synthetic/captions.hpp"
+#include "benchmark/captions.hpp"
 
 #include <string>
 #include <utility>

@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/synthetic/actions.hpp"
-#include "evaluator/synthetic/rng.hpp"
+#include "benchmark/actions.hpp"
+#include "benchmark/rng.hpp"
 
 namespace unihm::synthetic {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "evaluator/npy.hpp"
-#include "evaluator/synthetic/hoi_benchmark.hpp"
+#include "io/npy.hpp"
+#include "benchmark/hoi_benchmark.hpp"
 
 namespace unihm {
 namespace {

@@ -1,7 +1,7 @@
 // make_hoi_benchmark / make_scene_benchmark. Streams: HOI train 11, test 12; scene train 13, test 14
 // (derive_seed(seed, stream, index)); rooms 7 (scene_rooms.cpp). Motions are generated in parallel,
 // each from its own seed, so nothing depends on the thread count.
-#include "evaluator/synthetic/hoi_benchmark.hpp"
+#include "benchmark/hoi_benchmark.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -9,14 +9,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "evaluator/mesh_io.hpp"
-#include "evaluator/npy.hpp"
-#include "evaluator/synthetic/hoi_captions.hpp"
-#include "evaluator/synthetic/hoi_objects.hpp"
-#include "evaluator/synthetic/hoi_sequences.hpp"
-#include "evaluator/synthetic/scene_rooms.hpp"
-#include "evaluator/synthetic/scene_sequences.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/mesh_io.hpp"
+#include "io/npy.hpp"
+#include "benchmark/hoi_captions.hpp"
+#include "benchmark/hoi_objects.hpp"
+#include "benchmark/hoi_sequences.hpp"
+#include "benchmark/scene_rooms.hpp"
+#include "benchmark/scene_sequences.hpp"
+#include "io/text_file.hpp"
 
 namespace unihm {
 namespace {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 #include "metrics/mesh.hpp"
 #include "metrics/occupancy_grid.hpp"
 

@@ -1,6 +1,6 @@
 // build_body: torso by forward kinematics, limbs by two-bone IK (law of cosines in the plane spanned
 // by the root-target direction and a pole: knees bend forward, elbows point down, back and out).
-#include "evaluator/synthetic/hoi_body.hpp"
+#include "benchmark/hoi_body.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "evaluator/synthetic/skeleton.hpp"
+#include "benchmark/skeleton.hpp"
 
 namespace unihm::synthetic {
 

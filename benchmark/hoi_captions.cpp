@@ -1,6 +1,6 @@
 // Template captions of the HOI and scene sequences. A template's {slot} takes one of its wordings;
 // templates are drawn without replacement (then cycled when more captions than templates are asked).
-#include "evaluator/synthetic/hoi_captions.hpp"
+#include "benchmark/hoi_captions.hpp"
 
 #include <map>
 

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/synthetic/hoi_sequences.hpp"
-#include "evaluator/synthetic/rng.hpp"
-#include "evaluator/synthetic/scene_sequences.hpp"
+#include "benchmark/hoi_sequences.hpp"
+#include "benchmark/rng.hpp"
+#include "benchmark/scene_sequences.hpp"
 
 namespace unihm::synthetic {
 

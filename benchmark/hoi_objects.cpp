@@ -1,6 +1,6 @@
 // The synthetic benchmark's object meshes. Furniture parts are separated by 1 cm gaps so that the
 // merged mesh stays a union of disjoint closed parts (mesh_primitives.hpp).
-#include "evaluator/synthetic/hoi_objects.hpp"
+#include "benchmark/hoi_objects.hpp"
 
 #include <array>
 #include <cmath>

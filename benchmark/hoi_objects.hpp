@@ -4,7 +4,7 @@
 // +z pointing away from the person who handles them (a chair's seated person faces +z). Every
 // object is one closed mesh or a union of disjoint closed boxes (never touching), so ray parity
 // gives the right sign. Box faces are subdivided (cells <= 2.5 cm) because CHOIS's contact measures
-// the hand point to the nearest mesh VERTEX (PROTOCOL.md 3).
+// the hand point to the nearest mesh VERTEX (docs/protocol.md 3).
 #include <string>
 #include <vector>
 

@@ -6,14 +6,14 @@
 //
 // Body-frame coordinates: x left, y up, z forward of the person's heading, origin on the floor
 // below the pelvis.
-#include "evaluator/synthetic/hoi_sequences.hpp"
+#include "benchmark/hoi_sequences.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "evaluator/synthetic/hoi_body.hpp"
-#include "evaluator/synthetic/hoi_objects.hpp"
-#include "evaluator/synthetic/walk_path.hpp"
+#include "benchmark/hoi_body.hpp"
+#include "benchmark/hoi_objects.hpp"
+#include "benchmark/walk_path.hpp"
 
 namespace unihm::synthetic {
 namespace {

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/synthetic/rng.hpp"
+#include "benchmark/rng.hpp"
 
 namespace unihm::synthetic {
 

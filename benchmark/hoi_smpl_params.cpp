@@ -1,5 +1,5 @@
 // smpl_params_from_joints: Kabsch at the branching joints, swings along single bones (see the header).
-#include "evaluator/synthetic/hoi_smpl_params.hpp"
+#include "benchmark/hoi_smpl_params.hpp"
 
 #include <array>
 #include <cmath>
@@ -9,8 +9,8 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/synthetic/smpl_params.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "benchmark/smpl_params.hpp"
 
 namespace unihm {
 namespace {

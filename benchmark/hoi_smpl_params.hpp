@@ -4,7 +4,7 @@
 // the limbs), not as rotations: the training data of the built-in sampler's HOI and scene checkpoints.
 //
 // Recovery from 22 joint positions whose bones have the rest skeleton's lengths (SMPL FK of
-// evaluator/humanml3d.hpp: p_j = p_parent + G_parent (rest_j - rest_parent), G_j = G_parent R_j):
+// evaluator/features/humanml3d.hpp: p_j = p_parent + G_parent (rest_j - rest_parent), G_j = G_parent R_j):
 //   a joint with several children (pelvis: hips + spine1; spine3: neck + collars) gets the global
 //   rotation that best maps its rest child offsets onto the observed ones (Kabsch, a proper rotation);
 //   a joint with one child gets the smallest rotation (swing, no twist) taking the rest bone's direction,
@@ -15,8 +15,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
-#include "evaluator/synthetic/hoi_benchmark.hpp"
+#include "io/motion_set.hpp"
+#include "benchmark/hoi_benchmark.hpp"
 
 namespace unihm {
 

@@ -1,11 +1,11 @@
 // make_room: the central obstacle (a table, sofa, bed or desk) near the middle, long side along x
 // or z; two to three pieces against distinct walls. Draws come from derive_seed(seed, 7, index).
-#include "evaluator/synthetic/scene_rooms.hpp"
+#include "benchmark/scene_rooms.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "evaluator/synthetic/rng.hpp"
+#include "benchmark/rng.hpp"
 
 namespace unihm::synthetic {
 namespace {

@@ -1,6 +1,6 @@
 #pragma once
 // Voxel rooms of the synthetic scene benchmark: 5 m x 2 m x 5 m (x, y, z over [-2.5, 2.5] x [0, 2] x
-// [-2.5, 2.5]; TRUMANS grids are 6 x 2 x 8 m) at 2 cm voxels, array order [ix][iy][iz] (PROTOCOL.md
+// [-2.5, 2.5]; TRUMANS grids are 6 x 2 x 8 m) at 2 cm voxels, array order [ix][iy][iz] (docs/protocol.md
 // 4), with axis-aligned furniture boxes: one central obstacle the walking paths go around, and pieces
 // along the walls. The floor itself is not occupied (y >= 0 is free space above it).
 #include <cstdint>

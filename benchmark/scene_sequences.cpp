@@ -1,14 +1,14 @@
 // plan_path (A* with an octile heuristic, ties broken by cell index so the result is unique),
 // sample_scene, synthesize_scene (scene_sequences.hpp).
-#include "evaluator/synthetic/scene_sequences.hpp"
+#include "benchmark/scene_sequences.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <queue>
 #include <tuple>
 
-#include "evaluator/synthetic/hoi_body.hpp"
-#include "evaluator/synthetic/walk_path.hpp"
+#include "benchmark/hoi_body.hpp"
+#include "benchmark/walk_path.hpp"
 
 namespace unihm::synthetic {
 namespace {

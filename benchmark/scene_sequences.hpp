@@ -9,8 +9,8 @@
 
 #include <Eigen/Core>
 
-#include "evaluator/synthetic/rng.hpp"
-#include "evaluator/synthetic/scene_rooms.hpp"
+#include "benchmark/rng.hpp"
+#include "benchmark/scene_rooms.hpp"
 
 namespace unihm::synthetic {
 

@@ -1,4 +1,4 @@
-#include "evaluator/synthetic/skeleton.hpp"
+#include "benchmark/skeleton.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -10,7 +10,7 @@ namespace unihm::synthetic {
 
 constexpr int kJoints = 22;
 
-// PROTOCOL.md 1.8 order. Parent of each joint (-1 for the pelvis).
+// docs/protocol.md 1.8 order. Parent of each joint (-1 for the pelvis).
 extern const std::array<int, kJoints> kParent;
 
 enum Joint {

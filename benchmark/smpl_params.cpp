@@ -2,16 +2,16 @@
 // per-motion seeds derive_seed(seed, split, index), split 1 train / 2 test, family i mod the number
 // of families, parameters, joints, then captions from the same stream) with synthesize's SMPL track
 // stored as well. Kept in step with benchmark.cpp by a test that compares the joints bit for bit.
-#include "evaluator/synthetic/smpl_params.hpp"
+#include "benchmark/smpl_params.hpp"
 
 #include <algorithm>
 #include <stdexcept>
 #include <string>
 
-#include "evaluator/synthetic/actions.hpp"
-#include "evaluator/synthetic/captions.hpp"
-#include "evaluator/synthetic/rng.hpp"
-#include "evaluator/synthetic/skeleton.hpp"
+#include "benchmark/actions.hpp"
+#include "benchmark/captions.hpp"
+#include "benchmark/rng.hpp"
+#include "benchmark/skeleton.hpp"
 
 namespace unihm {
 namespace {

@@ -5,14 +5,14 @@
 // (N,T,63) (axis-angle, float32, zero past each motion's length): what a generative model trains on.
 //
 // Motions have a per-motion body scale (make_skeleton(scale), scale in [0.9, 1.1]). SMPL forward
-// kinematics (evaluator/humanml3d.hpp smpl_joints_from_axis_angle) with synthetic_rest_joints(scale)
+// kinematics (evaluator/features/humanml3d.hpp smpl_joints_from_axis_angle) with synthetic_rest_joints(scale)
 // reproduces a motion's joints exactly (float rounding); with the scale-1 rest skeleton it gives the
 // same pose on a scale-1 body: joints agree only up to bone length (the pelvis lands at
 // rest_0(1) + root_trans, so a standing body still stands on the floor).
 #include <array>
 #include <vector>
 
-#include "evaluator/synthetic/benchmark.hpp"
+#include "benchmark/benchmark.hpp"
 
 namespace unihm {
 

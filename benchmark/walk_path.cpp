@@ -1,6 +1,6 @@
 // WalkPath, walk_profile, gait_feet (walk_path.hpp). Stance takes 60% of a foot's cycle: the foot is
 // planted 0.3 stride ahead of the pelvis when the stance starts and left 0.3 stride behind it.
-#include "evaluator/synthetic/walk_path.hpp"
+#include "benchmark/walk_path.hpp"
 
 #include <algorithm>
 #include <cmath>

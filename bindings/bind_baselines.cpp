@@ -20,7 +20,7 @@
 #include "baselines/t2m_gpt.hpp"
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;

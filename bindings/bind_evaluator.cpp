@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "bindings/bindings.hpp"
-#include "evaluator/t2m_evaluator.hpp"
+#include "evaluator/features/t2m_evaluator.hpp"
 #include "model/safetensors.hpp"
 
 namespace py = pybind11;

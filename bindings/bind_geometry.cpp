@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "bindings/bindings.hpp"
-#include "evaluator/mesh_io.hpp"
+#include "io/mesh_io.hpp"
 #include "metrics/mesh_primitives.hpp"
 #include "metrics/sdf_grid.hpp"
 #include "metrics/signed_distance.hpp"

@@ -9,9 +9,9 @@
 #include <string>
 
 #include "bindings/bindings.hpp"
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "reports/history.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 
 namespace py = pybind11;
 

@@ -1,5 +1,5 @@
 // The HumanML3D representation: unihm_eval.recover_from_ric / features_from_joints /
-// humanml3d_offsets_from_joints / smpl_joints_from_axis_angle (evaluator/humanml3d.hpp).
+// humanml3d_offsets_from_joints / smpl_joints_from_axis_angle (evaluator/features/humanml3d.hpp).
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "bindings/bindings.hpp"
-#include "evaluator/humanml3d.hpp"
+#include "evaluator/features/humanml3d.hpp"
 
 namespace py = pybind11;
 
@@ -60,7 +60,7 @@ void bind_humanml3d(py::module_& m) {
         return out;
       },
       py::arg("features"),
-      "Global joint positions from HumanML3D features (PROTOCOL.md 1.8): features (T, D) or (N, T, D) "
+      "Global joint positions from HumanML3D features (docs/protocol.md 1.8): features (T, D) or (N, T, D) "
       "with D = 12 J - 1 (263: 22 joints; 251: KIT) -> float32 (T, J, 3) or (N, T, J, 3). The root yaw "
       "is the cumulative sum of the half increments f[:, 0] (a_0 = 0), the root x, z the cumulative "
       "sum of f[t-1, 1:3] rotated out of the facing frame, y = f[:, 3]; joints 1.. from f[:, 4:4+3(J-1)].");
@@ -126,7 +126,7 @@ void bind_humanml3d(py::module_& m) {
       py::arg("legacy_root_sign") = false, py::arg("skeleton") = "t2m",
       "HumanML3D features from global joints (metres, y-up): (T, 22, 3) -> float32 (T-1, 263), or "
       "batched (N, T, 22, 3) with lengths (N,) -> (N, T-1, 263), rows past lengths[i]-1 zero (OpenMP "
-      "over motions). Steps (evaluator/humanml3d.hpp): [uniform_skeleton: retarget to target_offsets], "
+      "over motions). Steps (evaluator/features/humanml3d.hpp): [uniform_skeleton: retarget to target_offsets], "
       "floor, frame-0 root x,z to the origin, initial facing to +Z, foot contacts (squared displacement < "
       "feet_threshold), inverse kinematics on the chains with the root rotation from the Gaussian-"
       "smoothed facing (sigma smooth_sigma frames) as published, 6D rotations, root half-yaw increment "

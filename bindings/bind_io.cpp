@@ -6,8 +6,8 @@
 
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/motion_set.hpp"
+#include "io/input_error.hpp"
+#include "io/motion_set.hpp"
 
 namespace py = pybind11;
 
@@ -27,7 +27,7 @@ void bind_io(py::module_& m) {
         return motion_set_to_dict(std::move(set));
       },
       py::arg("path"),
-      "Load and validate a motion set .npz (DESIGN.md 'Motion set file'). Returns a dict: joints "
+      "Load and validate a motion set .npz (README 'Motion set files'). Returns a dict: joints "
       "float32 (N, T, 22, 3), lengths int64 (N,), fps float, and when present texts (unicode (N,) or "
       "(N, K)), group int64 (N,) and the optional schema keys (root_trans, root_orient, body_pose, "
       "features, vertices, object_name, object_trans, object_rot, scene_name). Raises InputError "

@@ -6,14 +6,14 @@
 
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
-#include "evaluator/physical_scoring.hpp"
-#include "evaluator/physical_shards.hpp"
+#include "evaluator/physical/physical_scoring.hpp"
+#include "evaluator/physical/physical_shards.hpp"
 #include "evaluator/shards.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
-#include "evaluator/input_error.hpp"
+#include "benchmark/benchmark.hpp"
+#include "io/input_error.hpp"
 
 namespace py = pybind11;
 

@@ -4,9 +4,9 @@
 #include <fmt/format.h>
 
 #include "bindings/bindings.hpp"
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "reports/html_report.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 #include "reports/paper_table.hpp"
 #include "reports/results_reader.hpp"
 

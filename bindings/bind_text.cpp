@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "bindings/bindings.hpp"
-#include "evaluator/caption_tokens.hpp"
-#include "evaluator/synthetic/caption_tagger.hpp"
+#include "evaluator/features/caption_tokens.hpp"
+#include "evaluator/features/caption_tagger.hpp"
 
 namespace py = pybind11;
 
@@ -99,7 +99,7 @@ void bind_text(py::module_& m) {
       "skipped. Errors name the file and the line number.");
 
   py::class_<WordVectorizer>(m, "WordVectorizer",
-                             "The T2M word vectorizer (PROTOCOL.md 1.7): GloVe vectors of a vocabulary "
+                             "The T2M word vectorizer (docs/protocol.md 1.7): GloVe vectors of a vocabulary "
                              "that contains 'sos', 'eos' and 'unk', and the 15-class POS one-hot with the "
                              "VIP word lists.")
       .def(py::init([](py::array_t<float, py::array::c_style | py::array::forcecast> vectors,

@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace py = pybind11;
 

@@ -1,6 +1,6 @@
 #pragma once
-// MotionSet <-> Python dict of numpy arrays, keyed by the motion set schema keys (DESIGN.md
-// "Motion set file"): joints (N,T,22,3) float32, lengths (N,) int64, fps float, texts unicode
+// MotionSet <-> Python dict of numpy arrays, keyed by the motion set schema keys (README
+// "Motion set files"): joints (N,T,22,3) float32, lengths (N,) int64, fps float, texts unicode
 // (N,K) or (N,) (absent without texts), group (N,) int64 (absent when unset), and the optional
 // schema keys (root_trans, features, object_name, ...) as numpy arrays of their stored dtype.
 // Call with the GIL held.
@@ -9,7 +9,7 @@
 
 #include <string>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm::bindings {
 

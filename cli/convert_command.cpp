@@ -10,9 +10,9 @@
 #include "baselines/momask.hpp"
 #include "baselines/omomo_chois.hpp"
 #include "baselines/t2m_gpt.hpp"
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/motion_set.hpp"
+#include "cli/commands.hpp"
+#include "io/input_error.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm::cli {
 

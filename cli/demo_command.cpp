@@ -3,13 +3,13 @@
 
 #include <filesystem>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/cli/demo_physical.hpp"
-#include "evaluator/cli/progress.hpp"
-#include "evaluator/cli/report_output.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
-#include "evaluator/text_file.hpp"
+#include "cli/commands.hpp"
+#include "cli/demo_physical.hpp"
+#include "cli/progress.hpp"
+#include "cli/report_output.hpp"
+#include "io/input_error.hpp"
+#include "benchmark/benchmark.hpp"
+#include "io/text_file.hpp"
 #include "evaluator/unihm_sampling.hpp"
 #include "model/sampler.hpp"
 

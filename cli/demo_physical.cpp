@@ -4,7 +4,7 @@
 // Table III: ground truth, GT + noise, the same walks on straight paths through the central
 // obstacle, caption retrieval, random, UniHM (built-in). Meshes and grids are written to the export folder, or to a temporary folder
 // removed afterwards, because the physical driver reads them from folders as `score` does.
-#include "evaluator/cli/demo_physical.hpp"
+#include "cli/demo_physical.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -14,11 +14,11 @@
 #include <map>
 #include <optional>
 
-#include "evaluator/cli/progress.hpp"
-#include "evaluator/feature_extractor.hpp"
-#include "evaluator/physical_scoring.hpp"
+#include "cli/progress.hpp"
+#include "evaluator/features/feature_extractor.hpp"
+#include "evaluator/physical/physical_scoring.hpp"
 #include "evaluator/results_json.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
+#include "benchmark/benchmark.hpp"
 #include "evaluator/unihm_sampling.hpp"
 #include "model/sampler.hpp"
 #include "reports/paper_table.hpp"

@@ -3,8 +3,8 @@
 
 #include <cstdio>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/input_error.hpp"
+#include "cli/commands.hpp"
+#include "io/input_error.hpp"
 #include "model/safetensors.hpp"
 
 int main(int argc, char** argv) {

@@ -1,13 +1,13 @@
 // `unihm-eval merge`: score the shards of a run made with `score --shard i/n` on many machines.
 #include <fmt/format.h>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/cli/progress.hpp"
-#include "evaluator/cli/report_output.hpp"
-#include "evaluator/cli/score_options.hpp"
-#include "evaluator/physical_shards.hpp"
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+#include "cli/report_output.hpp"
+#include "cli/score_options.hpp"
+#include "evaluator/physical/physical_shards.hpp"
 #include "evaluator/shards.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 
 #include <optional>
 

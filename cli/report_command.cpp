@@ -1,11 +1,11 @@
 // `unihm-eval report`: results files in, one self-contained HTML report out.
 #include <fmt/format.h>
 
-#include "evaluator/cli/commands.hpp"
+#include "cli/commands.hpp"
 #include "reports/history.hpp"
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "reports/html_report.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 #include "reports/results_reader.hpp"
 
 namespace unihm::cli {

@@ -1,4 +1,4 @@
-#include "evaluator/cli/report_output.hpp"
+#include "cli/report_output.hpp"
 
 #include <fmt/format.h>
 

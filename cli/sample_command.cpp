@@ -10,11 +10,11 @@
 #include <optional>
 #include <unistd.h>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/cli/progress.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/text_file.hpp"
-#include "evaluator/motion_set.hpp"
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+#include "io/input_error.hpp"
+#include "io/text_file.hpp"
+#include "io/motion_set.hpp"
 #include "evaluator/unihm_sampling.hpp"
 
 namespace unihm::cli {

@@ -4,17 +4,17 @@
 #include <filesystem>
 #include <optional>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/cli/progress.hpp"
-#include "evaluator/cli/report_output.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/motion_set.hpp"
-#include "evaluator/physical_scoring.hpp"
-#include "evaluator/physical_shards.hpp"
+#include "cli/commands.hpp"
+#include "cli/progress.hpp"
+#include "cli/report_output.hpp"
+#include "io/input_error.hpp"
+#include "io/motion_set.hpp"
+#include "evaluator/physical/physical_scoring.hpp"
+#include "evaluator/physical/physical_shards.hpp"
 #include "evaluator/protocol_draws.hpp"
-#include "evaluator/cli/score_options.hpp"
+#include "cli/score_options.hpp"
 #include "evaluator/shards.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 
 namespace unihm::cli {
 

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/feature_extractor.hpp"
-#include "evaluator/physical_metrics.hpp"
+#include "cli/commands.hpp"
+#include "evaluator/features/feature_extractor.hpp"
+#include "evaluator/physical/physical_metrics.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
 

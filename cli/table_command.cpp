@@ -3,10 +3,10 @@
 
 #include <cstdio>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/input_error.hpp"
+#include "cli/commands.hpp"
+#include "io/input_error.hpp"
 #include "reports/html_report.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 #include "reports/paper_table.hpp"
 #include "reports/results_reader.hpp"
 

@@ -6,10 +6,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "evaluator/cli/commands.hpp"
-#include "evaluator/input_error.hpp"
+#include "cli/commands.hpp"
+#include "io/input_error.hpp"
 #include "reports/history.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 
 namespace unihm::cli {
 

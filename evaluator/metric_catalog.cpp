@@ -5,7 +5,7 @@
 namespace unihm {
 
 const std::vector<MetricInfo>& metric_catalog() {
-  // Order: Matching Score, R-precision, FID, Diversity, MultiModality (PROTOCOL.md 1.6), then the
+  // Order: Matching Score, R-precision, FID, Diversity, MultiModality (docs/protocol.md 1.6), then the
   // physical metrics.
   static const std::vector<MetricInfo> catalog = {
       {"matching_score", MetricDirection::lower, "", "MM Dist"},
@@ -15,7 +15,7 @@ const std::vector<MetricInfo>& metric_catalog() {
       {"fid", MetricDirection::lower, "", "FID"},
       {"diversity", MetricDirection::closer_to_ground_truth, "", "Diversity"},
       {"multimodality", MetricDirection::higher, "", "MultiModality"},
-      // Physical plausibility (PROTOCOL.md 3 and 4; evaluator/physical_metrics.hpp computes them).
+      // Physical plausibility (docs/protocol.md 3 and 4; evaluator/physical/physical_metrics.hpp computes them).
       // The paper tables' columns first: Collision, Contact (Table II), Collision_s (Table III).
       {"collision_object", MetricDirection::lower, "fraction", "Collision"},  // frames with a body point > 1 cm deep
       {"contact_ratio", MetricDirection::higher, "fraction", "Contact"},      // frames with the body within 5 cm

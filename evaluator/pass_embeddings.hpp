@@ -4,7 +4,7 @@
 // feature extractor from drawn crops and captions, or read back from shards (evaluator/shards.hpp).
 #include <cstdint>
 
-#include "evaluator/feature_extractor.hpp"
+#include "evaluator/features/feature_extractor.hpp"
 #include "evaluator/protocol_draws.hpp"
 
 namespace unihm {

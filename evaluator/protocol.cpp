@@ -6,7 +6,7 @@
 #include <map>
 #include <memory>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "evaluator/metric_catalog.hpp"
 #include "evaluator/random_streams.hpp"
 #include "metrics/diversity.hpp"
@@ -215,7 +215,7 @@ ScoredRow summarise(const Row& row) {
 
 }  // namespace
 
-// The reference scripts' drivers (PROTOCOL.md 1.6) as presets of the two protocol drivers.
+// The reference scripts' drivers (docs/protocol.md 1.6) as presets of the two protocol drivers.
 void apply_driver_preset(const std::string& preset, ProtocolSettings& s) {
   if (preset == "t2m") {
     s.driver = "t2m";

@@ -1,5 +1,5 @@
 #pragma once
-// The replication protocol of the text-to-motion evaluation (PROTOCOL.md 1.6).
+// The replication protocol of the text-to-motion evaluation (docs/protocol.md 1.6).
 // Driver "t2m" (T2M, MDM): each replication embeds a fresh ground-truth reference pass (its own random
 // crops), then every row (ground truth first, then the models) with crops of its own, and scores
 // each row against the reference. Driver "paired" (T2M-GPT, MoMask, MLD): one ground-truth pass per
@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/feature_extractor.hpp"
-#include "evaluator/motion_set.hpp"
+#include "evaluator/features/feature_extractor.hpp"
+#include "io/motion_set.hpp"
 #include "evaluator/pass_embeddings.hpp"
 #include "evaluator/protocol_draws.hpp"
 #include "metrics/confidence.hpp"
@@ -32,7 +32,7 @@ struct ProtocolSettings {
   std::int64_t max_generated = 0;  // > 0: score only the first so many generated items (MDM: 1024)
 };
 
-// The reference scripts' drivers (PROTOCOL.md 1.6) as presets of the two protocol drivers: t2m, mdm
+// The reference scripts' drivers (docs/protocol.md 1.6) as presets of the two protocol drivers: t2m, mdm
 // (t2m with the first 1024 generated items), t2m-gpt / momask / mld / paired. InputError if unknown.
 void apply_driver_preset(const std::string& preset, ProtocolSettings& settings);
 

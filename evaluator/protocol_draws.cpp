@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "evaluator/random_streams.hpp"
 
 namespace unihm {

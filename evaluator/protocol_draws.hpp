@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "evaluator/feature_extractor.hpp"
-#include "evaluator/npz.hpp"
+#include "evaluator/features/feature_extractor.hpp"
+#include "io/npz.hpp"
 #include "metrics/numpy_random.hpp"
 
 namespace unihm {

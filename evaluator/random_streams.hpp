@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/feature_extractor.hpp"
-#include "evaluator/motion_set.hpp"
+#include "evaluator/features/feature_extractor.hpp"
+#include "io/motion_set.hpp"
 
 namespace unihm {
 
@@ -18,7 +18,7 @@ enum class StreamConsumer : std::uint64_t { crops = 1, captions = 2, physical_bo
 std::uint64_t stream_bits(std::uint64_t seed, StreamConsumer consumer, std::uint64_t replication,
                           std::uint64_t pass, std::uint64_t item, std::uint64_t draw);
 
-// Guo et al.'s crop per item (PROTOCOL.md 1.7): with probability 1/3 one unit shorter,
+// Guo et al.'s crop per item (docs/protocol.md 1.7): with probability 1/3 one unit shorter,
 // L = unit*floor(T/unit) or unit*(floor(T/unit)-1), then a uniform offset in [0, T-L].
 // The shorter option is skipped when it would fall below min_frames.
 std::vector<Crop> draw_crops(const std::vector<std::int64_t>& lengths, int unit, int min_frames,

@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "evaluator/metric_catalog.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 
 namespace unihm {
 

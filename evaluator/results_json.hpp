@@ -1,5 +1,5 @@
 #pragma once
-// The results file every scoring run writes (DESIGN.md "Results file"); tables and history read
+// The results file every scoring run writes (README "Results file"); tables and history read
 // only this. Key order is kept so the file reads top to bottom like the terminal table.
 #include <string>
 #include <vector>

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "evaluator/npz.hpp"
+#include "io/npz.hpp"
 #include "evaluator/protocol.hpp"
 
 namespace unihm {

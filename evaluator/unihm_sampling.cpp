@@ -10,11 +10,11 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/mesh_io.hpp"
-#include "evaluator/npy.hpp"
-#include "evaluator/npy_unsigned.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "io/input_error.hpp"
+#include "io/mesh_io.hpp"
+#include "io/npy.hpp"
+#include "io/npy_unsigned.hpp"
 #include "model/sampler_noise.hpp"
 
 namespace unihm {

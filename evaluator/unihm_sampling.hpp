@@ -6,11 +6,11 @@
 //                  lines use the default (--frames). Every prompt keeps its line number for errors.
 //   waypoints      .npy float (W, dof) shared by every prompt, or (N, W, dof) one per prompt
 //                  (W = ceil(frames / fps) of that prompt, dof = the checkpoint's 6 or 12).
-//   object         a mesh file (.obj / .ply via evaluator/mesh_io.hpp) in the object's rest frame ->
+//   object         a mesh file (.obj / .ply via io/mesh_io.hpp) in the object's rest frame ->
 //                  `count` surface points, area-weighted, deterministic in the seed (below).
 //   scene          a 3-D occupancy .npy (bool / uint8 / integers, nonzero = occupied, [ix][iy][iz]); the
 //                  encoder needs the voxels only, so no extent sidecar is required.
-// The motion set: joints from SMPL forward kinematics (evaluator/humanml3d.hpp) on the sampled
+// The motion set: joints from SMPL forward kinematics (evaluator/features/humanml3d.hpp) on the sampled
 // root_trans / root_orient / body_pose with the checkpoint's sampler.rest_joints (or the SMPL neutral
 // skeleton); root_trans, root_orient, body_pose extras; object_name / object_trans / object_rot (3x3)
 // when an object was given; scene_name when a scene was given; fps = sampler.fps; texts = prompts.
@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 #include "metrics/mesh.hpp"
 #include "model/sampler.hpp"
 

@@ -1,4 +1,4 @@
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 #include <fmt/format.h>
 

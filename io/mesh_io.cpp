@@ -1,4 +1,4 @@
-#include "evaluator/mesh_io.hpp"
+#include "io/mesh_io.hpp"
 
 #include <tiny_obj_loader.h>
 
@@ -11,7 +11,7 @@
 #include <sstream>
 #include <vector>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 namespace {

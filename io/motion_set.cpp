@@ -1,13 +1,13 @@
 // The motion set schema: conversion from .npz arrays and validation with errors that name the file,
 // the key and the sample.
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 
 #include <fmt/format.h>
 
 #include <cmath>
 #include <stdexcept>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 namespace {

@@ -1,5 +1,5 @@
 #pragma once
-// The motion set: the evaluator's data model and its .npz schema (DESIGN.md "Motion set file").
+// The motion set: the evaluator's data model and its .npz schema (README "Motion set files").
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-#include "evaluator/npz.hpp"
+#include "io/npz.hpp"
 
 namespace unihm {
 

@@ -1,7 +1,7 @@
 // numpy .npy reader and writer. Format: magic "\x93NUMPY", version byte pair, header length
 // (uint16 for 1.0, uint32 for 2.0/3.0), a Python dict literal {'descr', 'fortran_order', 'shape'},
 // then the raw C-order data.
-#include "evaluator/npy.hpp"
+#include "io/npy.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -18,7 +18,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 namespace {

@@ -1,5 +1,5 @@
 // Unsigned dtypes reinterpreted before the evaluator's .npy parser; selective .npz member reads.
-#include "evaluator/npy_unsigned.hpp"
+#include "io/npy_unsigned.hpp"
 
 #include <fmt/format.h>
 #include <zip.h>
@@ -11,7 +11,7 @@
 #include <iterator>
 #include <memory>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 namespace {

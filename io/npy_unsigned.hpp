@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/npy.hpp"
+#include "io/npy.hpp"
 
 namespace unihm {
 

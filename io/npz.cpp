@@ -1,5 +1,5 @@
 // numpy .npz archives through libzip: every member is read fully and parsed as .npy.
-#include "evaluator/npz.hpp"
+#include "io/npz.hpp"
 
 #include <fmt/format.h>
 #include <zip.h>
@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 namespace {

@@ -3,7 +3,7 @@
 #include <map>
 #include <string>
 
-#include "evaluator/npy.hpp"
+#include "io/npy.hpp"
 
 namespace unihm {
 

@@ -1,5 +1,5 @@
 // Occupancy grid files: .npy voxels plus a known or sidecar-given extent.
-#include "evaluator/scene_grid_io.hpp"
+#include "io/scene_grid_io.hpp"
 
 #include <fmt/format.h>
 
@@ -8,8 +8,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy_unsigned.hpp"
+#include "io/input_error.hpp"
+#include "io/npy_unsigned.hpp"
 
 namespace unihm {
 namespace {
@@ -20,7 +20,7 @@ struct KnownExtent {
   Eigen::Vector3f min;
 };
 
-// PROTOCOL.md 4: 2 cm voxels.
+// docs/protocol.md 4: 2 cm voxels.
 const KnownExtent kKnown[] = {
     {"TRUMANS training", {300, 100, 400}, Eigen::Vector3f(-3, 0, -4)},
     {"LINGO test", {400, 100, 600}, Eigen::Vector3f(-4, 0, -6)},

@@ -1,11 +1,11 @@
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 

@@ -1,5 +1,5 @@
 #pragma once
-// 95% confidence interval over replications (PROTOCOL.md 1.6).
+// 95% confidence interval over replications (docs/protocol.md 1.6).
 #include <vector>
 
 namespace unihm {

@@ -1,5 +1,5 @@
 #pragma once
-// Human-object contact (PROTOCOL.md 3): CHOIS hand contact against the object's vertices, UniHM's
+// Human-object contact (docs/protocol.md 3): CHOIS hand contact against the object's vertices, UniHM's
 // body contact ratio against the object's surface or point cloud, and per-sequence agreement with
 // ground-truth contact labels.
 //

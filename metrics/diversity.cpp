@@ -1,4 +1,4 @@
-// Diversity and multimodality (PROTOCOL.md 1.2, 1.5).
+// Diversity and multimodality (docs/protocol.md 1.2, 1.5).
 //
 // The reference: first = choice(N, D, replace=False); second = choice(N, D, replace=False);
 // dist = linalg.norm(act[first] - act[second], axis=1); dist.mean(). The float32 distances are

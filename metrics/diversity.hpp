@@ -1,5 +1,5 @@
 #pragma once
-// Diversity and multimodality (PROTOCOL.md 1.2, 1.5).
+// Diversity and multimodality (docs/protocol.md 1.2, 1.5).
 #include <cstdint>
 #include <vector>
 

@@ -1,4 +1,4 @@
-// Frechet distance between Gaussian fits of two embedding sets (PROTOCOL.md 1.1).
+// Frechet distance between Gaussian fits of two embedding sets (docs/protocol.md 1.1).
 //
 // The reference (Guo et al. and its copies) computes
 //   mu = np.mean(act, axis=0)            float32, rows summed in order, divided by N

@@ -1,5 +1,5 @@
 #pragma once
-// Frechet Inception Distance between two sets of embeddings (PROTOCOL.md 1.1).
+// Frechet Inception Distance between two sets of embeddings (docs/protocol.md 1.1).
 #include <string>
 
 #include "metrics/matrix_types.hpp"

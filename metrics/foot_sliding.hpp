@@ -1,5 +1,5 @@
 #pragma once
-// CHOIS foot sliding (PROTOCOL.md 3) over the 22 SMPL joints, with the floor estimated from static
+// CHOIS foot sliding (docs/protocol.md 3) over the 22 SMPL joints, with the floor estimated from static
 // toe heights as the public code does (HuMoR's determine_floor_height): toe frames moving less than
 // 0.005 m per frame (3-D, the last speed repeated) are static; their heights (both toes pooled) are
 // clustered with 1-D DBSCAN (eps 0.005 m, 3 samples, noise kept as its own group, as np.unique of the

@@ -1,5 +1,5 @@
 // Weight-free motion features (FID_k / FID_g style, after Bailando on AIST++), on the 22-joint SMPL
-// skeleton of PROTOCOL.md 1.8. The independent reference is tests/reference/motion_features.py; keep
+// skeleton of docs/protocol.md 1.8. The independent reference is tests/reference/motion_features.py; keep
 // the two in step.
 //
 // Input: L >= 3 frames of 22 x 3 global positions p[t][j] (metres, y-up), sampled at fps.

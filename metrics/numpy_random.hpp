@@ -1,6 +1,6 @@
 #pragma once
 // numpy's legacy RandomState stream (MT19937 + Fisher-Yates), so that index draws match
-// `np.random.seed(s); np.random.choice(n, k, replace=False)` exactly (PROTOCOL.md 1.2).
+// `np.random.seed(s); np.random.choice(n, k, replace=False)` exactly (docs/protocol.md 1.2).
 #include <cstdint>
 #include <random>
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// A boolean voxel occupancy grid (PROTOCOL.md 4): y-up, array order [ix][iy][iz], cubic voxels.
+// A boolean voxel occupancy grid (docs/protocol.md 4): y-up, array order [ix][iy][iz], cubic voxels.
 #include <array>
 #include <cstdint>
 #include <stdexcept>

@@ -1,5 +1,5 @@
 #pragma once
-// CHOIS penetration (PROTOCOL.md 3): mean over all frames x points of max(0, -d), d the signed
+// CHOIS penetration (docs/protocol.md 3): mean over all frames x points of max(0, -d), d the signed
 // distance (negative inside) in metres. penetration_hand feeds it hand vertices, penetration all
 // body points.
 #include "metrics/matrix_types.hpp"

@@ -1,4 +1,4 @@
-// R-precision and matching score (PROTOCOL.md 1.3, 1.4).
+// R-precision and matching score (docs/protocol.md 1.3, 1.4).
 //
 // The reference computes, per batch of 32,
 //   d1 = -2 * np.dot(T, M.T); d2 = np.sum(np.square(T), axis=1, keepdims=True)

@@ -1,5 +1,5 @@
 #pragma once
-// R-precision and matching score over text/motion embedding pairs (PROTOCOL.md 1.3, 1.4).
+// R-precision and matching score over text/motion embedding pairs (docs/protocol.md 1.3, 1.4).
 #include <cstdint>
 #include <vector>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Body-scene collision against an occupancy grid (PROTOCOL.md 4; no released metric exists, this is
+// Body-scene collision against an occupancy grid (docs/protocol.md 4; no released metric exists, this is
 // unihm-eval's definition): per frame the fraction of body points in occupied voxels, averaged over
 // frames, and the fraction of frames with any point in an occupied voxel.
 #include <cstdint>

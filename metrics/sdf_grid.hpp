@@ -1,5 +1,5 @@
 #pragma once
-// The CHOIS signed-distance grid (PROTOCOL.md 3): n^3 values in unit-cube units, sampled at
+// The CHOIS signed-distance grid (docs/protocol.md 3): n^3 values in unit-cube units, sampled at
 // u = -1 + 2k/(n-1) per axis, where u = (p - bbox_centre) * 2 / max_extent; array order [ix][iy][iz]
 // (x slowest). Lookup is trilinear with border clamping (torch grid_sample, align_corners=True,
 // padding_mode="border"), times max_extent / 2 for metres. Points outside the cube therefore read

@@ -1,5 +1,5 @@
 #pragma once
-// Exact distance and signed distance to a triangle mesh on Embree 3 (PROTOCOL.md 5). Negative inside.
+// Exact distance and signed distance to a triangle mesh on Embree 3 (docs/protocol.md 5). Negative inside.
 //
 // Closest point: points are bucketed into cells over the mesh's bounding box (grown by half its
 // size); a cell keeps the faces that can be nearest to any point in it (one Embree query at its

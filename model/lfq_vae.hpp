@@ -1,5 +1,5 @@
 #pragma once
-// The UniHM LFQ-VAE (PROTOCOL.md 6): a 1-D convolutional motion VAE with residual blocks, one
+// The UniHM LFQ-VAE (docs/protocol.md 6): a 1-D convolutional motion VAE with residual blocks, one
 // self-attention layer at the lowest resolution, `stages` stride-2 down / up-sampling stages
 // (2^stages frames per token) and a lookup-free quantiser (model/lfq.hpp).
 //

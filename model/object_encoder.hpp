@@ -1,6 +1,6 @@
 #pragma once
 // The UniHM object encoder: PointNet++ single-scale grouping (Qi et al. 2017) over a point cloud of
-// the object in its rest frame, in metres (PROTOCOL.md 6: "PointNet++ over 1024 sampled points").
+// the object in its rest frame, in metres (docs/protocol.md 6: "PointNet++ over 1024 sampled points").
 //
 //   SA1  FPS npoint1 centroids; ball query (radius1, nsample1); per group [p - c] (3)
 //        -> shared MLP (Linear + BatchNorm + ReLU per layer) -> max over the group

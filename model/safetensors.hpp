@@ -1,5 +1,5 @@
 #pragma once
-// safetensors weight files (PROTOCOL.md 6): an 8-byte little-endian header length N, N bytes of JSON
+// safetensors weight files (docs/protocol.md 6): an 8-byte little-endian header length N, N bytes of JSON
 // mapping tensor names to {dtype, shape, data_offsets [begin, end)} (offsets relative to the first
 // byte after the header) plus an optional "__metadata__" string -> string map, then the packed
 // little-endian tensor data.

@@ -1,5 +1,5 @@
 #pragma once
-// The UniHM scene encoder: a ViT-VAE encoder over a boolean occupancy grid (PROTOCOL.md 6: "ViT-VAE
+// The UniHM scene encoder: a ViT-VAE encoder over a boolean occupancy grid (docs/protocol.md 6: "ViT-VAE
 // over the voxel grid (6 layers, 16 heads, width 1024, FFN 4096; latent 2 x 1024)"). The grid is
 // encoded once per scene; the backbone reads the posterior MEAN.
 //

@@ -21,7 +21,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "metrics/confidence.hpp"
 
 extern char** environ;

@@ -1,5 +1,5 @@
 #pragma once
-// Result history per commit (DESIGN.md "reports/"): results JSON files go into one SQLite database,
+// Result history per commit: results JSON files go into one SQLite database,
 // one run per add, so a CI job can ask "did FID regress against commit X?" and plot a metric over
 // commits.
 //

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <set>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "reports/paper_table.hpp"
-#include "evaluator/text_file.hpp"
+#include "io/text_file.hpp"
 #include "reports/results_reader.hpp"
 
 namespace unihm {

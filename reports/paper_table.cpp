@@ -6,7 +6,7 @@
 #include <cmath>
 #include <set>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 

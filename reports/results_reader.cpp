@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "evaluator/results_json.hpp"
 
 namespace unihm {

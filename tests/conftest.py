@@ -23,7 +23,7 @@ def cli():
 
 @pytest.fixture(scope="session")
 def shared_testdata():
-    """../shared/testdata, or a skip that says why (a user's clone has no ../shared)."""
+    """The developers' test vectors (SHARED_TESTDATA), or a skip that says why (a user's clone has none)."""
     if not SHARED_TESTDATA.is_dir():
         pytest.skip(f"shared test vectors not found at {SHARED_TESTDATA} (only the developers have them)")
     return SHARED_TESTDATA

@@ -16,9 +16,9 @@
 #include "baselines/momask.hpp"
 #include "baselines/omomo_chois.hpp"
 #include "baselines/t2m_gpt.hpp"
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
 
 namespace fs = std::filesystem;
 using namespace unihm;

@@ -9,8 +9,8 @@
 #include <cmath>
 #include <random>
 
-#include "evaluator/body_model.hpp"
-#include "evaluator/input_error.hpp"
+#include "evaluator/physical/body_model.hpp"
+#include "io/input_error.hpp"
 
 using RowsF = unihm::BodyModel::RowsF;
 

@@ -13,13 +13,13 @@
 
 #include <unistd.h>
 
-#include "evaluator/caption_tokens.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
-#include "evaluator/synthetic/actions.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
-#include "evaluator/synthetic/caption_tagger.hpp"
-#include "evaluator/synthetic/captions.hpp"
+#include "evaluator/features/caption_tokens.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
+#include "benchmark/actions.hpp"
+#include "benchmark/benchmark.hpp"
+#include "evaluator/features/caption_tagger.hpp"
+#include "benchmark/captions.hpp"
 
 namespace Catch {
 template <>

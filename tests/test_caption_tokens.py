@@ -1,4 +1,4 @@
-"""unihm_eval's caption parsing and word vectorizer against the numpy implementation of PROTOCOL.md
+"""unihm_eval's caption parsing and word vectorizer against the numpy implementation of docs/protocol.md
 1.7 in tests/reference/word_vectorizer.py, on HumanML3D-style caption lines. Exact equality: the
 layout is a copy of vectors and one-hots, no arithmetic."""
 import math

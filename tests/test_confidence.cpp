@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "metrics/confidence.hpp"
 
 TEST_CASE("confidence_interval uses the population std", "[confidence]") {

@@ -14,7 +14,7 @@
 #include <string>
 #include <thread>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "metrics/confidence.hpp"
 #include "reports/history.hpp"
 

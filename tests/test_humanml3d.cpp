@@ -9,9 +9,9 @@
 
 #include <Eigen/Geometry>
 
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/npy.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "io/npy.hpp"
+#include "benchmark/benchmark.hpp"
 
 namespace {
 

@@ -1,5 +1,5 @@
 """HumanML3D representation: C++ (unihm_eval) vs the numpy reference (tests/reference/humanml3d.py),
-on the real HumanML3D example 012314 (skipped when ../shared/testdata is absent) and on synthetic
+on the real HumanML3D example 012314 (skipped when the developers' test vectors are absent) and on synthetic
 motions; round trips with a stated tolerance per feature slice; SMPL forward kinematics vs numpy."""
 import numpy as np
 import pytest

@@ -1,12 +1,12 @@
-// Mesh files (evaluator/mesh_io.hpp): PLY in three encodings, OBJ, and errors that name the file.
+// Mesh files (io/mesh_io.hpp): PLY in three encodings, OBJ, and errors that name the file.
 #include <catch2/catch.hpp>
 
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/mesh_io.hpp"
+#include "io/input_error.hpp"
+#include "io/mesh_io.hpp"
 #include "metrics/mesh_primitives.hpp"
 
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/synthetic/benchmark.hpp"
+#include "benchmark/benchmark.hpp"
 #include "metrics/motion_features.hpp"
 
 using unihm::MotionFeatureKind;

@@ -8,8 +8,8 @@
 
 #include <unistd.h>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/motion_set.hpp"
+#include "io/input_error.hpp"
+#include "io/motion_set.hpp"
 
 namespace fs = std::filesystem;
 using unihm::InputError;

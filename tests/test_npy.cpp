@@ -9,8 +9,8 @@
 
 #include <unistd.h>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
 
 namespace fs = std::filesystem;
 using unihm::DType;

@@ -8,8 +8,8 @@
 #include <unistd.h>
 #include <zip.h>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npz.hpp"
+#include "io/input_error.hpp"
+#include "io/npz.hpp"
 
 namespace fs = std::filesystem;
 using unihm::InputError;

@@ -10,11 +10,11 @@
 #include <filesystem>
 #include <fstream>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/mesh_io.hpp"
-#include "evaluator/npy.hpp"
-#include "evaluator/physical_metrics.hpp"
-#include "evaluator/proxy_body.hpp"
+#include "io/input_error.hpp"
+#include "io/mesh_io.hpp"
+#include "io/npy.hpp"
+#include "evaluator/physical/physical_metrics.hpp"
+#include "evaluator/physical/proxy_body.hpp"
 #include "metrics/mesh_primitives.hpp"
 
 namespace fs = std::filesystem;

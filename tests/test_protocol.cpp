@@ -3,7 +3,7 @@
 #include <cmath>
 #include <map>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/random_streams.hpp"
 

@@ -9,10 +9,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
-#include "evaluator/proxy_body.hpp"
-#include "evaluator/scene_grid_io.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
+#include "evaluator/physical/proxy_body.hpp"
+#include "io/scene_grid_io.hpp"
 #include "metrics/scene_collision.hpp"
 
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 #include <set>
 #include <string>
 
-#include "evaluator/synthetic/benchmark.hpp"
+#include "benchmark/benchmark.hpp"
 #include "metrics/motion_features.hpp"
 
 namespace {

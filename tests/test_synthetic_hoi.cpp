@@ -10,9 +10,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "evaluator/proxy_body.hpp"
-#include "evaluator/synthetic/hoi_benchmark.hpp"
-#include "evaluator/synthetic/hoi_objects.hpp"
+#include "evaluator/physical/proxy_body.hpp"
+#include "benchmark/hoi_benchmark.hpp"
+#include "benchmark/hoi_objects.hpp"
 #include "metrics/scene_collision.hpp"
 #include "metrics/signed_distance.hpp"
 

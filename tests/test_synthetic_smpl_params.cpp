@@ -1,4 +1,4 @@
-// The synthetic benchmark's SMPL parameters (evaluator/synthetic/smpl_params.hpp): the same motions
+// The synthetic benchmark's SMPL parameters (benchmark/smpl_params.hpp): the same motions
 // as make_synthetic_benchmark, and an exact export: the evaluator's own SMPL forward kinematics
 // (humanml3d.hpp, an implementation independent of the generator's) rebuilds every joint.
 #include <catch2/catch.hpp>
@@ -9,9 +9,9 @@
 #include <cmath>
 #include <vector>
 
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/synthetic/benchmark.hpp"
-#include "evaluator/synthetic/smpl_params.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "benchmark/benchmark.hpp"
+#include "benchmark/smpl_params.hpp"
 
 namespace {
 

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "reports/html_report.hpp"
 #include "reports/paper_table.hpp"
 #include "reports/results_reader.hpp"

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Convert the Guo et al. evaluator checkpoint (text_mot_match/model/finest.tar) to the safetensors
-file unihm-eval loads (evaluator/t2m_evaluator.hpp).
+file unihm-eval loads (evaluator/features/t2m_evaluator.hpp).
 
     convert_t2m_evaluator.py finest.tar out.safetensors [--mean t2m_mean.npy --std t2m_std.npy]
 

@@ -19,7 +19,7 @@ only used at the end, for the record (VAE joint error, token accuracy).
 
 About 9-11 minutes on one core of the shared 2-core development machine (--threads 1; two threads ran
 several times slower there) for t2m; hoi 17 min and scene 15.5 min there with another training running
-beside them (hoi: VAE 263 s + phase 2 718 s; scene: 123 s + 797 s). Two phases (PROTOCOL.md 6,
+beside them (hoi: VAE 263 s + phase 2 718 s; scene: 123 s + 797 s). Two phases (docs/protocol.md 6,
 unihm_spec.md):
   1. LFQ-VAE on body_pose (T, 63): L2 reconstruction (radians) + LFQ commitment + entropy terms, on
      random crops whose length (a multiple of 8 frames) varies per batch, so the attention layer sees

@@ -3,7 +3,7 @@
 // order and accepted when the candidate is a lexicon lemma. Tags follow the conventions of HumanML3D's
 // token lists (spaCy): possessives (their) are DET, particles up/down/back are ADV, "left"/"right"
 // are ADJ (the vectorizer's VIP lists override many of these anyway).
-#include "evaluator/synthetic/caption_tagger.hpp"
+#include "evaluator/features/caption_tagger.hpp"
 
 #include <algorithm>
 #include <set>

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/caption_tokens.hpp"
+#include "evaluator/features/caption_tokens.hpp"
 
 namespace unihm::synthetic {
 

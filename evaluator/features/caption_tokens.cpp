@@ -1,4 +1,4 @@
-#include "evaluator/caption_tokens.hpp"
+#include "evaluator/features/caption_tokens.hpp"
 
 #include <fmt/format.h>
 
@@ -14,8 +14,8 @@
 #include <unordered_set>
 #include <utility>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy.hpp"
+#include "io/input_error.hpp"
+#include "io/npy.hpp"
 
 namespace unihm {
 namespace {

@@ -1,6 +1,6 @@
 #pragma once
 // The text side of the Guo et al. (T2M) evaluator: HumanML3D caption lines and their token lists,
-// and the word vectorizer that turns a token list into the text encoder's input (PROTOCOL.md 1.7,
+// and the word vectorizer that turns a token list into the text encoder's input (docs/protocol.md 1.7,
 // "Text tokens").
 //
 // A HumanML3D caption line (texts/<id>.txt, one line per caption) is
@@ -99,7 +99,7 @@ class WordVectorizer {
   // pos_class(word, tag); an unknown word -> the unk row and OTHER.
   std::pair<std::int64_t, PosClass> lookup(const CaptionToken& token) const;
 
-  // The sentence layout of PROTOCOL.md 1.7: [sos/OTHER] + the first max_words tokens +
+  // The sentence layout of docs/protocol.md 1.7: [sos/OTHER] + the first max_words tokens +
   // [eos/OTHER], then unk/OTHER up to max_words + 2 slots. Writes (slots, dim) word vectors and
   // (slots, 15) one-hots; returns sent_len (sos..eos inclusive, at most max_words + 2).
   int sentence(const std::vector<CaptionToken>& tokens, float* word_vectors, float* pos_onehot,

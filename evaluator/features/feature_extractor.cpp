@@ -1,11 +1,11 @@
-#include "evaluator/feature_extractor.hpp"
+#include "evaluator/features/feature_extractor.hpp"
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/learned_extractor.hpp"
+#include "io/input_error.hpp"
+#include "evaluator/features/learned_extractor.hpp"
 
 namespace unihm {
 

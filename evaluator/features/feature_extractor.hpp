@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 #include "metrics/matrix_types.hpp"
 #include "metrics/motion_features.hpp"
 

@@ -1,5 +1,5 @@
 // The HumanML3D motion representation; the steps and conventions are stated in humanml3d.hpp.
-#include "evaluator/humanml3d.hpp"
+#include "evaluator/features/humanml3d.hpp"
 
 #include <omp.h>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The HumanML3D motion representation (Guo et al. 2022, PROTOCOL.md 1.8): recovery of joints from
+// The HumanML3D motion representation (Guo et al. 2022, docs/protocol.md 1.8): recovery of joints from
 // the (T, 12 J - 1) features, the published feature extraction from joints, and SMPL forward
 // kinematics from axis-angle parameters. All arithmetic is in double; inputs and outputs float32.
 //
@@ -59,7 +59,7 @@ struct HumanML3DSkeleton {
   std::array<int, 2> leg_joints{};                 // bones ending here set the uniform-skeleton scale
   std::vector<int> parents() const;                // from the chains; -1 for the root
 
-  static const HumanML3DSkeleton& t2m();  // HumanML3D, 22 SMPL joints (PROTOCOL.md 1.8)
+  static const HumanML3DSkeleton& t2m();  // HumanML3D, 22 SMPL joints (docs/protocol.md 1.8)
   static const HumanML3DSkeleton& kit();  // KIT-ML, 21 joints (no test vector here: unverified)
 };
 
@@ -68,7 +68,7 @@ int humanml3d_feature_dim(int joints);
 // J for a feature size, or -1 when `dim` is not 12 J - 1 with J >= 2.
 int humanml3d_joints_from_dim(int dim);
 
-// (frames, 12 J - 1) -> (frames, J, 3), PROTOCOL.md 1.8: a_0 = 0, a_t = sum_{k<t} f[k,0];
+// (frames, 12 J - 1) -> (frames, J, 3), docs/protocol.md 1.8: a_0 = 0, a_t = sum_{k<t} f[k,0];
 // q_t = (cos a_t, 0, sin a_t, 0); root velocity v_0 = 0, v_t = q_t^-1 (f[t-1,1], 0, f[t-1,2]);
 // root x, z = cumulative sums of v; root y = f[t,3]; joint j = q_t^-1 ric_j + (root x, 0, root z).
 void recover_from_ric(const float* features, int frames, float* joints_out, int joints = 22);
@@ -100,7 +100,7 @@ std::vector<float> humanml3d_offsets_from_joints(const float* frame,
                                                  const HumanML3DSkeleton& skeleton = HumanML3DSkeleton::t2m());
 
 // ---------------------------------------------------------------- SMPL forward kinematics
-// Parents of the 22 SMPL body joints (PROTOCOL.md 1.8 order).
+// Parents of the 22 SMPL body joints (docs/protocol.md 1.8 order).
 extern const std::array<int, 22> kSmplParents;
 // Default rest joints (22 x 3, metres, SMPL's own frame: y-up, facing +Z, pelvis at y = -0.22): the
 // SMPL neutral template's joints (J_regressor applied to the template with zero betas, T-pose), as

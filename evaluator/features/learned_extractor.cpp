@@ -1,4 +1,4 @@
-#include "evaluator/learned_extractor.hpp"
+#include "evaluator/features/learned_extractor.hpp"
 
 #include <fmt/format.h>
 
@@ -6,9 +6,9 @@
 #include <unordered_set>
 #include <nlohmann/json.hpp>
 
-#include "evaluator/humanml3d.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/synthetic/caption_tagger.hpp"
+#include "evaluator/features/humanml3d.hpp"
+#include "io/input_error.hpp"
+#include "evaluator/features/caption_tagger.hpp"
 #include "model/safetensors.hpp"
 
 namespace unihm {

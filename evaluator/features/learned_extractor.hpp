@@ -14,9 +14,9 @@
 #include <tuple>
 #include <unordered_map>
 
-#include "evaluator/caption_tokens.hpp"
-#include "evaluator/feature_extractor.hpp"
-#include "evaluator/t2m_evaluator.hpp"
+#include "evaluator/features/caption_tokens.hpp"
+#include "evaluator/features/feature_extractor.hpp"
+#include "evaluator/features/t2m_evaluator.hpp"
 
 namespace unihm {
 

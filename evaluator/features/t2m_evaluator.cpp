@@ -7,7 +7,7 @@
 //      ordered by length, longest first, so the running ones are always the first k rows), with the
 //      two directions and fixed blocks of hidden units in parallel,
 //   4. the output head on the concatenated final states.
-#include "evaluator/t2m_evaluator.hpp"
+#include "evaluator/features/t2m_evaluator.hpp"
 
 #include <algorithm>
 #include <cmath>

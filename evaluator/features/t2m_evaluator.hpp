@@ -1,5 +1,5 @@
 #pragma once
-// The Guo et al. (2022) text-to-motion evaluator networks (PROTOCOL.md 1.7) in plain C++: a struct
+// The Guo et al. (2022) text-to-motion evaluator networks (docs/protocol.md 1.7) in plain C++: a struct
 // of named weight matrices read from one safetensors file (tools/convert_t2m_evaluator.py writes it
 // from text_mot_match/model/finest.tar) and forward functions that read top to bottom.
 //

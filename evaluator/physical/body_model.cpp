@@ -3,7 +3,7 @@
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
-#include "evaluator/body_model.hpp"
+#include "evaluator/physical/body_model.hpp"
 
 #include <fmt/format.h>
 
@@ -12,8 +12,8 @@
 
 #include <Eigen/Geometry>
 
-#include "evaluator/input_error.hpp"
-#include "evaluator/npy_unsigned.hpp"
+#include "io/input_error.hpp"
+#include "io/npy_unsigned.hpp"
 
 namespace unihm {
 namespace {

@@ -3,7 +3,7 @@
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive in Eigen's AVX-512 code
 #endif
-#include "evaluator/physical_metrics.hpp"
+#include "evaluator/physical/physical_metrics.hpp"
 
 #include <fmt/format.h>
 
@@ -11,11 +11,11 @@
 #include <filesystem>
 #include <memory>
 
-#include "evaluator/body_model.hpp"
-#include "evaluator/input_error.hpp"
-#include "evaluator/mesh_io.hpp"
-#include "evaluator/proxy_body.hpp"
-#include "evaluator/scene_grid_io.hpp"
+#include "evaluator/physical/body_model.hpp"
+#include "io/input_error.hpp"
+#include "io/mesh_io.hpp"
+#include "evaluator/physical/proxy_body.hpp"
+#include "io/scene_grid_io.hpp"
 #include "metrics/sdf_grid.hpp"
 #include "metrics/contact.hpp"
 #include "metrics/foot_sliding.hpp"

@@ -1,10 +1,10 @@
 #pragma once
 // The physical-plausibility driver: contact, penetration, object and scene collision, foot sliding
-// (PROTOCOL.md 3 and 4) for every motion of a motion set, with a set-level summary.
+// (docs/protocol.md 3 and 4) for every motion of a motion set, with a set-level summary.
 //
 // Body points, first available: the `vertices` key; else linear blend skinning of `body_model`
 // from root_trans / root_orient / body_pose; else the documented capsule proxy body over the 22
-// joints (evaluator/proxy_body.hpp). Hand points (CHOIS contact): SMPL-X joints 28/43 with a body
+// joints (evaluator/physical/proxy_body.hpp). Hand points (CHOIS contact): SMPL-X joints 28/43 with a body
 // model, else the proxy hand point (wrist pushed 0.09 m along elbow -> wrist).
 // Objects: world = s R v + t per frame (object_scale, object_rot, object_trans); body points are
 // mapped into the object's rest frame with R^T (p - t) / s (chois_rotation_compat: R (p - t) / s).
@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/motion_set.hpp"
+#include "io/motion_set.hpp"
 #include "metrics/occupancy_grid.hpp"
 #include "metrics/signed_distance.hpp"
 

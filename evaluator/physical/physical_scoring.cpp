@@ -1,4 +1,4 @@
-#include "evaluator/physical_scoring.hpp"
+#include "evaluator/physical/physical_scoring.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <map>
 #include <memory>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 #include "evaluator/metric_catalog.hpp"
 #include "evaluator/random_streams.hpp"
 

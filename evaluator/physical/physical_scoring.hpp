@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/physical_metrics.hpp"
+#include "evaluator/physical/physical_metrics.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/shards.hpp"
 

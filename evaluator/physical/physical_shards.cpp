@@ -1,5 +1,5 @@
 // Per-motion physical values in shard files and back (see physical_shards.hpp).
-#include "evaluator/physical_shards.hpp"
+#include "evaluator/physical/physical_shards.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-#include "evaluator/input_error.hpp"
+#include "io/input_error.hpp"
 
 namespace unihm {
 namespace {

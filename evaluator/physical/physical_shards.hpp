@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "evaluator/npz.hpp"
-#include "evaluator/physical_scoring.hpp"
+#include "io/npz.hpp"
+#include "evaluator/physical/physical_scoring.hpp"
 #include "evaluator/shards.hpp"
 
 namespace unihm {

@@ -1,5 +1,5 @@
 // Capsule proxy body: deterministic surface points per bone, and proxy hand points.
-#include "evaluator/proxy_body.hpp"
+#include "evaluator/physical/proxy_body.hpp"
 
 #include <cmath>
 #include <stdexcept>

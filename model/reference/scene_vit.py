@@ -4,7 +4,7 @@ Plain torch ops: the grid is padded with F.pad, max-pooled with F.max_pool3d, cu
 reshape / permute, embedded by nn.Linear, run through pre-LN blocks built on nn.MultiheadAttention
 (batch_first) and read at the cls token. state_dict names = the C++ tensor names without "scene.".
 
-Design (PROTOCOL.md 6 gives only "6 layers, 16 heads, width 1024, FFN 4096; latent 2 x 1024"):
+Design (docs/protocol.md 6 gives only "6 layers, 16 heads, width 1024, FFN 4096; latent 2 x 1024"):
   pad (high end, to a multiple of pool * patch, value pad_value: 1 = outside counts as occupied)
   -> max-pool by `pool` -> patch^3 cubes, tokens in (x, y, z) C order, each cube flattened (dx, dy, dz)
   -> patch_embed + fixed 3-D sin-cos position embedding (centred patch coordinates) -> [cls; tokens]

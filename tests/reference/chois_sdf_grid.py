@@ -1,4 +1,4 @@
-"""CHOIS signed-distance grid, written from its definition (PROTOCOL.md 3), for parity tests.
+"""CHOIS signed-distance grid, written from its definition (docs/protocol.md 3), for parity tests.
 
 A grid holds n^3 signed distances in unit-cube units at the nodes u_k = -1 + 2k/(n-1) on each axis,
 array order [ix][iy][iz], where a world point p maps to u = (p - bbox_centre) * 2 / max_extent. CHOIS

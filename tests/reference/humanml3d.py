@@ -1,6 +1,6 @@
-"""Independent numpy reference of the HumanML3D motion representation (evaluator/humanml3d.cpp).
+"""Independent numpy reference of the HumanML3D motion representation (evaluator/features/humanml3d.cpp).
 
-Written from the definitions (PROTOCOL.md 1.8 and Guo et al. 2022's published feature extraction),
+Written from the definitions (docs/protocol.md 1.8 and Guo et al. 2022's published feature extraction),
 vectorised over frames, all arithmetic in float64 and the result rounded to float32 at the end.
 Quaternions are (w, x, y, z); q rotates v as q v q^-1.
 
@@ -84,7 +84,7 @@ def yaw_quat(half_angle):
 
 # ---------------------------------------------------------------- recovery
 def recover_from_ric(features):
-    """(..., T, D) features -> (..., T, J, 3) float32 joints (PROTOCOL.md 1.8)."""
+    """(..., T, D) features -> (..., T, J, 3) float32 joints (docs/protocol.md 1.8)."""
     f = np.asarray(features, dtype=np.float32).astype(np.float64)
     J = joints_from_dim(f.shape[-1])
     T = f.shape[-2]

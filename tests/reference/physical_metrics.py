@@ -1,4 +1,4 @@
-"""Independent numpy references for the physical metrics (PROTOCOL.md 3 and 4), written from the
+"""Independent numpy references for the physical metrics (docs/protocol.md 3 and 4), written from the
 published definitions (CHOIS / OMOMO evaluation code, HuMoR's floor estimate), not from the C++.
 
 Geometry here is brute force: point-triangle distances over every triangle (Ericson's closest-point

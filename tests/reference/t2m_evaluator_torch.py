@@ -1,4 +1,4 @@
-"""The Guo et al. (2022) evaluator networks in PyTorch, written from PROTOCOL.md 1.7, with the module
+"""The Guo et al. (2022) evaluator networks in PyTorch, written from docs/protocol.md 1.7, with the module
 names and state-dict keys of text_mot_match/model/finest.tar. Widths are parameters so a small
 configuration can be trained; the defaults are the paper's (HumanML3D: 263-d features).
 

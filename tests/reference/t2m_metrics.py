@@ -1,4 +1,4 @@
-"""numpy/scipy implementation of the text-to-motion metrics, written from PROTOCOL.md 1.1-1.6.
+"""numpy/scipy implementation of the text-to-motion metrics, written from docs/protocol.md 1.1-1.6.
 
 This is the parity oracle for unihm_eval: it performs the same numpy/scipy operations, in the same
 order and dtypes, as the community's evaluation scripts (Guo et al. and its copies), but it was

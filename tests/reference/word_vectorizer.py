@@ -1,4 +1,4 @@
-"""numpy implementation of the T2M text-side input, written from PROTOCOL.md 1.7 ("Text tokens").
+"""numpy implementation of the T2M text-side input, written from docs/protocol.md 1.7 ("Text tokens").
 
 The parity oracle for unihm_eval.WordVectorizer and parse_caption_line: a HumanML3D caption line
 `caption#word/POS ...#from#to` is split the way the T2M dataset code splits it; each token
