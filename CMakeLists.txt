@@ -63,7 +63,17 @@ file(GLOB UNIHM_EVALUATOR_SRC CONFIGURE_DEPENDS
 add_library(unihm_evaluator STATIC ${UNIHM_EVALUATOR_SRC})
 target_compile_definitions(unihm_evaluator PUBLIC UNIHM_VERSION="${PROJECT_VERSION}"
   PRIVATE UNIHM_EMBEDDED_EVALUATOR="${PROJECT_SOURCE_DIR}/benchmark/weights/synthetic_t2m_evaluator.safetensors")
-target_link_libraries(unihm_evaluator PUBLIC unihm_io unihm_model)
+find_package(OpenSSL REQUIRED)  # sha256 of evaluator and input files (results provenance)
+target_link_libraries(unihm_evaluator PUBLIC unihm_io unihm_model PRIVATE OpenSSL::Crypto)
+# The tool's own commit, read at configure time ("unknown" from a tarball without .git); only the one
+# file that records it sees the definition, so a new commit recompiles one file.
+execute_process(COMMAND git rev-parse HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+  OUTPUT_VARIABLE UNIHM_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE UNIHM_GIT_RESULT)
+if(NOT UNIHM_GIT_RESULT EQUAL 0 OR UNIHM_GIT_COMMIT STREQUAL "")
+  set(UNIHM_GIT_COMMIT unknown)
+endif()
+set_source_files_properties(${PROJECT_SOURCE_DIR}/evaluator/provenance.cpp PROPERTIES COMPILE_DEFINITIONS
+  "UNIHM_GIT_COMMIT=\"${UNIHM_GIT_COMMIT}\";UNIHM_NATIVE_BUILD=$<BOOL:${UNIHM_NATIVE}>")
 
 # Floor 3: reports (tables, HTML, the SQLite history), adapters from other systems' outputs, and the
 # embedded synthetic benchmark.

@@ -1,4 +1,5 @@
 // Python face of the replication protocol and the embedded benchmark.
+#include <fmt/format.h>
 #include <pybind11/stl.h>
 
 #include <filesystem>
@@ -102,6 +103,14 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   if (any_physical)
     phys = score_physical_options(ground_truth, objects, scenes, body_model, contact_threshold, chois_rotation, sdf_grid,
                                   scene_out_of_bounds);
+  // The call's arguments as "name=value" (sets by path, or "<dict>"), recorded in the results.
+  std::vector<std::string> call = {"unihm_eval.score", "ground_truth=" + run.ground_truth_file,
+                                         "features=" + features, "replications=" + std::to_string(replications),
+                                         "seed=" + std::to_string(seed), "batch_size=" + std::to_string(batch_size),
+                                         "driver=" + driver, "random_crops=" + std::to_string(random_crops),
+                                         "max_generated=" + std::to_string(max_generated), "replay=" + replay};
+  for (std::size_t i = 0; i < run.model_files.size(); ++i)
+    call.push_back(fmt::format("generated[{}]={}", i, run.model_files[i]));
   std::string text;
   {
     py::gil_scoped_release release;
@@ -129,6 +138,8 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
       ScoreReport report = run_protocol(gt, models, *extractor, s, {}, draws.get(), merged.get());
       report.driver = driver;
       if (rows) append_physical_series(report, *rows, s.seed, s.replications);
+      record_provenance(run, features, *extractor, gt, models, make_invocation("python", call));
+      run.replay_file = replay;
       text = results_to_json(report, run).dump();
     }
   }

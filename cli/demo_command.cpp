@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "cli/command_line.hpp"
 #include "cli/commands.hpp"
 #include "cli/demo_physical.hpp"
 #include "cli/progress.hpp"
@@ -132,6 +133,7 @@ int run_demo(const DemoOptions& options) {
     labels.model_files.push_back("synthetic:" + bl.slug);
     labels.mm_files.push_back(bl.mm.num_motions > 0 ? "synthetic:" + bl.slug + "_mm" : "");
   }
+  record_provenance(labels, o.features, *extractor, bench.test, models, make_invocation("command line", process_argv()));
   fmt::print("Embedded synthetic benchmark: {} train / {} test motions, {} action families\n",
              bench.train.num_motions, bench.test.num_motions, synthetic_action_families().size());
   emit_report(report, labels, o.out, o.decimals);

@@ -6,6 +6,8 @@
 // removed afterwards, because the physical driver reads them from folders as `score` does.
 #include "cli/demo_physical.hpp"
 
+#include "cli/command_line.hpp"
+
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -155,17 +157,19 @@ void score_and_print(const TableJob& job, const DemoPhysicalOptions& o, const Pr
                                     [&](int d, int t, const std::string& w) { bar.update(d, t, w); });
   bar.update(0, 0, "");
   append_physical_series(report, physical, protocol.seed, protocol.replications);
+  record_provenance(labels, fx->weights_file().empty() ? fx->name() : fx->weights_file(), *fx, *job.gt, models,
+                    make_invocation("command line", process_argv()));
   for (const auto& w : report.warnings) fmt::print(stderr, "unihm-eval: warning: {}\n", w);
   const auto results = results_to_json(report, labels);
   const ResultsFile file = parse_results(results, job.title);
   fmt::print("\n{} ({} test sequences at {} fps; {} features, {} replications)\n", job.title, job.gt->num_motions,
              job.gt->fps, report.features, protocol.replications);
-  fmt::print("{}", render_paper_table({file}, TableOptions{TableFormat::markdown, job.layout, {}, o.decimals}));
+  fmt::print("{}", render_paper_table({file}, TableOptions{TableFormat::markdown, job.layout, {}, o.decimals, false, false}));
   std::vector<std::string> details = {"penetration", "penetration_hand", "contact_chois", "collision_omomo_frames",
                                       "foot_sliding"};
   if (job.layout == TableLayout::scene) details = {"collision_scene_frames", "foot_sliding"};
   fmt::print("\nphysical details:\n{}",
-             render_paper_table({file}, TableOptions{TableFormat::markdown, job.layout, details, o.decimals}));
+             render_paper_table({file}, TableOptions{TableFormat::markdown, job.layout, details, o.decimals, false, false}));
   if (!out_path.empty()) {
     write_results_json(out_path, results);
     fmt::print("results written to {}\n", out_path);
@@ -218,13 +222,14 @@ void export_physical_sets(const std::string& dir, const DemoPhysicalOptions& o, 
     const HoiBenchmark b = make_hoi_benchmark(o.hoi_bench);
     save_rows(dir + "/hoi", b.train, b.test, hoi_rows(b, o, seed));
     write_objects(dir + "/hoi/objects", b.objects);
+    fmt::print(stderr, "unihm-eval: HOI sets written to {}/hoi\n", dir);
   }
   if (o.scene) {
     const SceneBenchmark b = make_scene_benchmark(o.scene_bench);
     save_rows(dir + "/scene", b.train, b.test, scene_rows(b, o, seed));
     write_scenes(dir + "/scene/scenes", b.scenes);
+    fmt::print(stderr, "unihm-eval: scene sets written to {}/scene\n", dir);
   }
-  fmt::print(stderr, "unihm-eval: HOI and scene sets written to {}/hoi and {}/scene\n", dir, dir);
 }
 
 void run_physical_tables(const DemoPhysicalOptions& o, const ProtocolSettings& protocol, std::uint64_t seed,

@@ -32,6 +32,7 @@ int run_merge(const MergeOptions& o) {
                                     embeddings.get());
   bar.update(0, 0, "");
   report.driver = o.score.driver;
+  report.warnings.insert(report.warnings.begin(), in->warnings.begin(), in->warnings.end());
   if (physical) append_physical_series(report, *physical, in->settings.seed, in->settings.replications);
   emit_report(report, in->labels, o.score.out, o.score.decimals);
   return 0;

@@ -204,7 +204,11 @@ std::vector<Row> make_rows(const MotionSet& gt, const std::vector<ModelInput>& m
 }
 
 ScoredRow summarise(const Row& row) {
-  ScoredRow out{row.label, row.ground_truth, {}};
+  ScoredRow out;
+  out.label = row.label;
+  out.ground_truth = row.ground_truth;
+  out.diversity_times = row.diversity_times;
+  out.items = row.motions->num_motions;
   for (const auto& info : metric_catalog()) {
     auto it = row.values.find(info.name);
     if (it == row.values.end()) continue;

@@ -52,6 +52,8 @@ struct ScoredRow {
   std::string label;
   bool ground_truth = false;
   std::vector<MetricSeries> metrics;  // in metric_catalog() order, only those computed
+  int diversity_times = 0;            // pairs actually drawn (100 for small sets, 0: not computed)
+  std::int64_t items = 0;             // items scored (after --max-generated)
   const MetricSeries* find(const std::string& name) const;
 };
 

@@ -101,10 +101,10 @@ ResultsFile parse_results(const json& doc, const std::string& source) {
   const json& version = require(doc, "format_version", "", source);
   if (!version.is_number_integer())
     throw InputError(source, "format_version", fmt::format("expected an integer, found {}", type_name(version)));
-  if (version.get<long long>() != kResultsFormatVersion)
+  if (version.get<long long>() < kResultsOldestReadableVersion || version.get<long long>() > kResultsFormatVersion)
     throw InputError(source, "format_version",
-                     fmt::format("version {} is not supported (this build reads version {})", version.dump(),
-                                 kResultsFormatVersion));
+                     fmt::format("version {} is not supported (this build reads versions {} to {})", version.dump(),
+                                 kResultsOldestReadableVersion, kResultsFormatVersion));
   ResultsFile out;
   out.source = source;
   out.dataset = optional_string(doc, "dataset", source);

@@ -40,7 +40,8 @@ struct ResultsFile {
 // Parses a direction as the results JSON spells it: "lower" | "higher" | "closer_to_gt".
 bool parse_direction(const std::string& text, MetricDirection& out);
 
-// Validates `doc` against format "unihm-eval results", format_version 1. `source` names the file in
+// Validates `doc` against format "unihm-eval results", format_version 1 or 2 (2 adds provenance and the
+// protocol fingerprint, kept in `protocol`). `source` names the file in
 // errors. Throws InputError(source, key path, problem).
 ResultsFile parse_results(const nlohmann::ordered_json& doc, const std::string& source);
 // Reads and validates a file; a missing file, unreadable file or text that is not JSON is an InputError.

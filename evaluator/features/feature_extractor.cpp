@@ -1,5 +1,7 @@
 #include "evaluator/features/feature_extractor.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -54,9 +56,11 @@ std::string embedded_evaluator_path() {
 
 std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec, const std::string& glove_vectors,
                                                          const std::string& glove_words) {
-  if (spec == "kinetic") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::kinetic);
-  if (spec == "geometric") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::geometric);
-  const std::string path = spec == "embedded" ? embedded_evaluator_path() : spec;
+  std::string kind = spec;  // kind names in any letter case ("Kinetic", "EMBEDDED")
+  std::transform(kind.begin(), kind.end(), kind.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (kind == "kinetic") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::kinetic);
+  if (kind == "geometric") return std::make_unique<WeightFreeExtractor>(MotionFeatureKind::geometric);
+  const std::string path = kind == "embedded" ? embedded_evaluator_path() : spec;
   if (!std::filesystem::exists(path))
     throw InputError(path, "", "no such evaluator file (and not one of: kinetic, geometric, embedded)");
   return std::make_unique<LearnedExtractor>(LearnedExtractorOptions{path, glove_vectors, glove_words});

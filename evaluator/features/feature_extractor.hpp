@@ -23,6 +23,8 @@ class FeatureExtractor {
   virtual ~FeatureExtractor() = default;
   virtual std::string name() const = 0;            // "kinetic", "geometric", or the evaluator's name
   virtual std::string weights_file() const { return ""; }  // "" for weight-free features
+  // The weight file's feature mean then std (provenance hashes them); empty when fitted on the data.
+  virtual std::vector<float> normalisation() const { return {}; }
   virtual int embedding_dim() const = 0;
   virtual int min_frames() const = 0;  // shortest crop it can embed
   // Frames item i offers for cropping (features derived from joints have one frame fewer).
@@ -55,7 +57,7 @@ class WeightFreeExtractor : public FeatureExtractor {
   Eigen::RowVectorXf mean_, inv_std_;
 };
 
-// "kinetic" | "geometric" | "embedded" (the synthetic benchmark's trained evaluator) | path of an
+// "kinetic" | "geometric" | "embedded" (any letter case) (the synthetic benchmark's trained evaluator) | path of an
 // evaluator weight file (with optional GloVe files for its text side). Throws InputError for what it
 // can't load.
 std::unique_ptr<FeatureExtractor> make_feature_extractor(const std::string& spec, const std::string& glove_vectors = "",

@@ -31,6 +31,11 @@ class LearnedExtractor : public FeatureExtractor {
   explicit LearnedExtractor(const LearnedExtractorOptions& options);
   std::string name() const override { return "t2m_evaluator"; }
   std::string weights_file() const override { return evaluator_.path(); }
+  std::vector<float> normalisation() const override {
+    std::vector<float> out = evaluator_.mean();
+    out.insert(out.end(), evaluator_.std().begin(), evaluator_.std().end());
+    return out;
+  }
   int embedding_dim() const override { return evaluator_.embedding_dim(); }
   int min_frames() const override { return 4; }
   std::vector<std::int64_t> embeddable_lengths(const MotionSet& set) const override;

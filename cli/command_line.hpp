@@ -1,0 +1,11 @@
+#pragma once
+// The process's own argv as the user typed it (results files record it so a run can be repeated).
+#include <string>
+#include <vector>
+
+namespace unihm::cli {
+
+// From /proc/self/cmdline (Linux); empty when it cannot be read.
+std::vector<std::string> process_argv();
+
+}  // namespace unihm::cli
