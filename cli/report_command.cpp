@@ -1,7 +1,10 @@
 // `unihm-eval report`: results files in, one self-contained HTML report out.
 #include <fmt/format.h>
 
+#include <filesystem>
+
 #include "cli/commands.hpp"
+#include "cli/pdf_print.hpp"
 #include "reports/history.hpp"
 #include "io/input_error.hpp"
 #include "reports/html_report.hpp"
@@ -15,6 +18,7 @@ struct ReportCommandOptions {
   std::vector<std::string> results;
   std::string out, title = "unihm-eval report", history, metric = "fid";
   int decimals = 3;
+  bool allow_mixed = false;
 };
 
 // The metric over commits from a `track` database, as the report's History section.
@@ -28,10 +32,15 @@ int run_report(const ReportCommandOptions& o) {
   ReportOptions r;
   r.title = o.title;
   r.decimals = o.decimals;
+  r.allow_mixed = o.allow_mixed;
   attach_history(o, r);
   const auto files = load_results_files(o.results);
   const std::string html = render_html_report(files, r);  // every check happens before anything is written
-  write_text_atomically(o.out, html);
+  if (std::filesystem::path(o.out).extension() == ".pdf") {
+    write_pdf_from_html(html, o.out);
+  } else {
+    write_text_atomically(o.out, html);
+  }
   return 0;
 }
 }  // namespace
@@ -40,13 +49,18 @@ void add_report_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<ReportCommandOptions>();
   CLI::App* cmd = app.add_subcommand("report", "Render results files as one self-contained HTML report");
   cmd->footer(
-      "Example:\n  unihm-eval report results/*.json --out report.html\n\n"
-      "The report is one HTML file with inline CSS and SVG (no external resources, no JavaScript): the table\n"
-      "of every metric present (best model value bold, as in `unihm-eval table`), a bar chart per metric with\n"
-      "95% CI whiskers, the inputs and the warnings. --history (FID over commits from a history database) is\n"
-      "not available in this build yet. Exit codes: 0 success, 2 bad input (nothing is written).");
+      "Examples:\n  unihm-eval report results/*.json --out report.html\n"
+      "  unihm-eval report results/*.json --history history.sqlite --metric fid --out report.pdf\n\n"
+      "The report is one HTML file with inline CSS and SVG (no external resources, no JavaScript): the evaluator,\n"
+      "the table of every metric present (best model value bold, as in `unihm-eval table`), a bar chart per\n"
+      "metric with 95% CI whiskers, the inputs and the warnings; with --history, the metric over commits from a\n"
+      "`unihm-eval track` database. An --out ending in .pdf prints that HTML with headless Chromium (refused\n"
+      "when Chromium is not installed). Files with different protocol fingerprints are refused unless\n"
+      "--allow-mixed (`unihm-eval table --help`). Exit codes: 0 success, 2 bad input (nothing is written).");
   cmd->add_option("results", o->results, "results JSON files (unihm-eval score/demo --out)")->required();
-  cmd->add_option("--out", o->out, "HTML file to write")->required();
+  cmd->add_option("--out", o->out, "file to write: .html, or .pdf (printed by headless Chromium)")->required();
+  cmd->add_flag("--allow-mixed", o->allow_mixed,
+                "put files with different protocol fingerprints side by side, each row noted with its evaluator");
   cmd->add_option("--title", o->title, "page title")->capture_default_str();
   cmd->add_option("--decimals", o->decimals, "decimals of means and CIs (0..9)")->capture_default_str();
   cmd->add_option("--history", o->history, "history database (`unihm-eval track`) to plot a metric over commits");

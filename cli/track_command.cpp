@@ -8,6 +8,8 @@
 
 #include "cli/commands.hpp"
 #include "io/input_error.hpp"
+#include "evaluator/metric_catalog.hpp"
+#include "reports/comparability.hpp"
 #include "reports/history.hpp"
 #include "io/text_file.hpp"
 
@@ -16,18 +18,38 @@ namespace unihm::cli {
 namespace {
 struct TrackOptions {
   std::string db, results, commit, model, metric, against, out;
-  bool no_verify_commit = false, quiet = false;
+  bool no_verify_commit = false, quiet = false, allow_mixed = false, log_scale = false;
 };
 
-constexpr const char* kRule =
-    "Decision rule (track check): the newest run is compared with the --against run on the mean and the\n"
-    "95% confidence interval (ci95) over each run's replications.\n"
-    "  lower is better (fid, matching_score):  REGRESSION when new_mean - ref_mean > ci95_new + ci95_ref\n"
-    "  higher is better (r_precision_*):       REGRESSION when ref_mean - new_mean > ci95_new + ci95_ref\n"
-    "  closer to ground truth (diversity, multimodality): the same as lower is better, on the distance\n"
-    "      d = |value - gt| per replication (gt: that run's ground-truth row), mean and ci95 of d\n"
-    "That is, the intervals mean +- ci95 do not overlap, in the bad direction. The mirror case is an\n"
-    "improvement; anything else is no significant change. Exit 1 on a regression, else 0.";
+// The run's protocol, as the history stored it.
+nlohmann::ordered_json run_protocol_of(const History& h, std::int64_t run) {
+  for (const auto& r : h.runs())
+    if (r.id == run) return r.protocol;
+  return nlohmann::ordered_json::object();
+}
+
+std::string run_name(const History& h, std::int64_t run, const std::string& commit) {
+  return fmt::format("{} run {} (commit {})", h.path(), run, commit.substr(0, 12));
+}
+
+// The decision rule, its direction classes from the metric catalogue.
+std::string decision_rule() {
+  using D = MetricDirection;
+  return fmt::format(
+      "Decision rule (track check): the newest run is compared with the --against run on the mean and the\n"
+      "95% confidence interval (ci95) over each run's replications.\n"
+      "  {} ({}):\n      REGRESSION when new_mean - ref_mean > ci95_new + ci95_ref\n"
+      "  {} ({}):\n      REGRESSION when ref_mean - new_mean > ci95_new + ci95_ref\n"
+      "  {} ({}): the same as lower is better, on the distance\n"
+      "      d = |value - gt| per replication (gt: that run's ground-truth row), mean and ci95 of d\n"
+      "That is, the intervals mean +- ci95 do not overlap, in the bad direction. The mirror case is an\n"
+      "improvement; anything else is no significant change. Runs whose protocol fingerprints differ (evaluator,\n"
+      "driver, crops, batch size, replications, seed policy, ground-truth set) are refused (exit 2, naming the\n"
+      "fields) unless --allow-mixed. Exit 1 on a regression, else 0.",
+      direction_words(D::lower), metrics_with_direction(D::lower), direction_words(D::higher),
+      metrics_with_direction(D::higher), direction_words(D::closer_to_ground_truth),
+      metrics_with_direction(D::closer_to_ground_truth));
+}
 
 std::string read_file(const std::string& path) {
   std::error_code ec;
@@ -89,6 +111,9 @@ int run_add(const TrackOptions& o) {
 int run_check(const TrackOptions& o) {
   History h = History::open(o.db, false);
   const CheckDecision d = h.check(o.metric, o.model, o.against);
+  if (!o.allow_mixed)
+    require_same_fingerprint(run_protocol_of(h, d.new_run), run_name(h, d.new_run, d.new_commit),
+                             run_protocol_of(h, d.ref_run), run_name(h, d.ref_run, d.ref_commit));
   fmt::print("{}", format_check_decision(d));
   std::fflush(stdout);
   return d.regression ? 1 : 0;
@@ -99,7 +124,15 @@ int run_plot(const TrackOptions& o) {
   if (ext != ".svg" && ext != ".html" && ext != ".htm")
     throw InputError(o.out, "--out", "must end in .svg or .html");
   History h = History::open(o.db, false);
-  const std::string text = ext == ".svg" ? h.plot_svg(o.metric, o.model) : h.plot_html(o.metric, o.model);
+  const HistorySeries series = h.series(o.metric, o.model);
+  for (std::size_t i = 0; !o.allow_mixed && i + 1 < series.points.size(); ++i) {
+    const auto& p = series.points[i];
+    const auto& newest = series.points.back();
+    require_same_fingerprint(run_protocol_of(h, p.run), run_name(h, p.run, p.commit), run_protocol_of(h, newest.run),
+                             run_name(h, newest.run, newest.commit));
+  }
+  const std::string text =
+      ext == ".svg" ? h.plot_svg(o.metric, o.model, o.log_scale) : h.plot_html(o.metric, o.model, o.log_scale);
   write_text_atomically(o.out, text);
   if (!o.quiet) fmt::print("track plot: wrote {}\n", o.out);
   return 0;
@@ -115,7 +148,7 @@ void add_track_command(CLI::App& app, Action& action) {
                   "  unihm-eval track add --db history.sqlite results.json\n"
                   "  unihm-eval track check --db history.sqlite --metric fid --against previous\n"
                   "  unihm-eval track plot --db history.sqlite --metric fid --out fid.html\n\n") +
-      kRule + "\n\nExit codes: 0 ok, 1 a regression (check), 2 bad input (nothing written).");
+      decision_rule() + "\n\nExit codes: 0 ok, 1 a regression (check), 2 bad input (nothing written).");
 
   CLI::App* add = cmd->add_subcommand("add", "Record a results JSON as a run of a commit (one transaction)");
   add->footer(
@@ -134,7 +167,7 @@ void add_track_command(CLI::App& app, Action& action) {
 
   CLI::App* check = cmd->add_subcommand("check", "Compare the newest run with an earlier one; exit 1 on a real regression");
   check->footer(std::string("Example:\n  unihm-eval track check --db history.sqlite --metric fid --against previous\n\n") +
-                kRule +
+                decision_rule() +
                 "\n\n--against takes a commit sha or a unique prefix of one in the database (its newest run before\n"
                 "the newest run), or 'previous' (the run before the newest with this model and metric). The model\n"
                 "defaults to the newest run's first non-ground-truth row.");
@@ -142,6 +175,7 @@ void add_track_command(CLI::App& app, Action& action) {
   check->add_option("--metric", o->metric, "metric name, e.g. fid, r_precision_top1, diversity")->required();
   check->add_option("--model", o->model, "row label (default: the newest run's first non-ground-truth row)");
   check->add_option("--against", o->against, "commit sha / prefix in the database, or 'previous'")->required();
+  check->add_flag("--allow-mixed", o->allow_mixed, "compare runs even when their protocol fingerprints differ");
   check->callback([o, &action] { action = [o] { return run_check(*o); }; });
 
   CLI::App* plot = cmd->add_subcommand("plot", "Plot a metric over commits with its 95% CI band (.svg or .html)");
@@ -154,6 +188,8 @@ void add_track_command(CLI::App& app, Action& action) {
   plot->add_option("--model", o->model, "row label (default: the newest run's first non-ground-truth row)");
   plot->add_option("--out", o->out, "output file: .svg or .html (written only on success)")->required();
   plot->add_flag("--quiet", o->quiet, "print nothing on success");
+  plot->add_flag("--allow-mixed", o->allow_mixed, "plot runs even when their protocol fingerprints differ");
+  plot->add_flag("--log-scale", o->log_scale, "y axis in decades (every value must be positive), e.g. for FID");
   plot->callback([o, &action] { action = [o] { return run_plot(*o); }; });
 }
 

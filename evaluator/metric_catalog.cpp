@@ -50,4 +50,20 @@ std::string direction_name(MetricDirection d) {
   return "";
 }
 
+std::string direction_words(MetricDirection d) {
+  switch (d) {
+    case MetricDirection::lower: return "lower is better";
+    case MetricDirection::higher: return "higher is better";
+    case MetricDirection::closer_to_ground_truth: return "closer to ground truth is better";
+  }
+  return "";
+}
+
+std::string metrics_with_direction(MetricDirection d) {
+  std::string out;
+  for (const auto& m : metric_catalog())
+    if (m.direction == d) out += (out.empty() ? "" : ", ") + m.name;
+  return out;
+}
+
 }  // namespace unihm

@@ -370,9 +370,9 @@ void History::validate_results(const json& r, const std::string& src, const std:
     throw InputError(src, "format", "is " + r["format"].dump() + ", expected \"unihm-eval results\"");
   if (!r.contains("format_version") || !r["format_version"].is_number_integer())
     throw InputError(src, "format_version", "missing or not an integer");
-  if (r["format_version"].get<std::int64_t>() != 1)
+  if (r["format_version"].get<std::int64_t>() < 1 || r["format_version"].get<std::int64_t>() > 2)
     throw InputError(src, "format_version",
-                     fmt::format("version {} is not supported (this tool reads version 1)",
+                     fmt::format("version {} is not supported (this tool reads versions 1 and 2)",
                                  r["format_version"].get<std::int64_t>()));
   for (const char* key : {"dataset", "commit", "tool_version"})
     if (r.contains(key) && !r[key].is_null() && !r[key].is_string())
@@ -774,8 +774,10 @@ double nice_step(double range) {
   return 10 * mag;
 }
 
-std::string svg_for(const HistorySeries& s) {
-  const double W = 760, H = 400, L = 80, R = 24, T = 48, B = 92;
+// log_scale: the y axis in decades (every plotted value must be positive: InputError otherwise).
+std::string svg_for(const HistorySeries& s, bool log_scale) {
+  // The legend sits right of the plot area, so it never covers a point.
+  const double W = 900, H = 400, L = 80, R = 250, T = 48, B = 92;
   const double pw = W - L - R, ph = H - T - B;
   const std::size_t n = s.points.size();
   const bool closer = s.direction == "closer_to_gt";
@@ -797,13 +799,19 @@ std::string svg_for(const HistorySeries& s) {
     lo -= pad;
     hi += pad;
   }
-  const double step = nice_step(hi - lo);
+  if (log_scale && !(lo > 0))
+    throw InputError(s.metric, "--log-scale", fmt::format("a log scale needs positive values; the lowest is {}", lo));
+  const double step = log_scale ? 1.0 : nice_step(hi - lo);
+  if (log_scale) lo = std::log10(lo), hi = std::log10(hi);
   lo = std::floor(lo / step) * step;
   hi = std::ceil(hi / step) * step;
+  if (hi - lo < step * 0.5) hi = lo + step;
   auto X = [&](std::size_t i) {  // inset so the end points do not sit on the frame
     return n == 1 ? L + pw / 2 : L + 24 + (pw - 48) * static_cast<double>(i) / static_cast<double>(n - 1);
   };
-  auto Y = [&](double v) { return T + (hi - v) / (hi - lo) * ph; };
+  auto axis_value = [&](double v) { return log_scale ? std::log10(std::max(v, 1e-300)) : v; };
+  auto Y = [&](double v) { return T + (hi - axis_value(v)) / (hi - lo) * ph; };
+  auto Yaxis = [&](double a) { return T + (hi - a) / (hi - lo) * ph; };  // a in axis units
 
   const std::string title = fmt::format("{} of {} over commits ({})", s.metric, s.model, direction_words(s.direction));
   std::string o = fmt::format(
@@ -815,13 +823,14 @@ std::string svg_for(const HistorySeries& s) {
   o += fmt::format("<text x=\"{}\" y=\"24\" font-size=\"15\" font-weight=\"bold\">{}</text>\n", L, html_escape(title));
   // y grid and ticks
   for (double v = lo; v <= hi + step * 1e-6; v += step) {
-    const double y = Y(v);
+    const double y = Yaxis(v);
+    const double shown = log_scale ? std::pow(10.0, v) : std::fabs(v) < step * 1e-9 ? 0.0 : v;
     o += fmt::format("<line x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" stroke=\"#e3e3e3\"/>\n", L, y, L + pw, y);
     o += fmt::format("<text x=\"{:.2f}\" y=\"{:.2f}\" text-anchor=\"end\">{}</text>\n", L - 6, y + 4,
-                     fmt::format("{:.4g}", std::fabs(v) < step * 1e-9 ? 0.0 : v));
+                     fmt::format("{:.4g}", shown));
   }
   o += fmt::format("<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888888\"/>\n", L, T, pw, ph);
-  const std::string ylabel = s.unit.empty() ? s.metric : s.metric + " (" + s.unit + ")";
+  const std::string ylabel = (s.unit.empty() ? s.metric : s.metric + " (" + s.unit + ")") + (log_scale ? ", log scale" : "");
   o += fmt::format("<text transform=\"translate(18 {:.2f}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n", T + ph / 2,
                    html_escape(ylabel));
   o += fmt::format("<text x=\"{:.2f}\" y=\"{:.2f}\" text-anchor=\"middle\">commit (in the order added)</text>\n",
@@ -875,7 +884,7 @@ std::string svg_for(const HistorySeries& s) {
         X(i), T + ph + 14, html_escape(short_sha(s.points[i].commit)));
   }
   // legend
-  const double lx = L + pw - 230, ly = T + 10;
+  const double lx = L + pw + 16, ly = T;
   o += fmt::format("<g class=\"legend\"><rect x=\"{:.2f}\" y=\"{:.2f}\" width=\"220\" height=\"{}\" fill=\"#ffffff\" "
                    "fill-opacity=\"0.85\" stroke=\"#cccccc\"/>\n",
                    lx, ly, closer ? 58 : 40);
@@ -894,11 +903,11 @@ std::string svg_for(const HistorySeries& s) {
 }
 }  // namespace
 
-std::string History::plot_svg(const std::string& metric, const std::string& model) const {
-  return svg_for(series(metric, model));
+std::string History::plot_svg(const std::string& metric, const std::string& model, bool log_scale) const {
+  return svg_for(series(metric, model), log_scale);
 }
 
-std::string History::plot_html(const std::string& metric, const std::string& model) const {
+std::string History::plot_html(const std::string& metric, const std::string& model, bool log_scale) const {
   const HistorySeries s = series(metric, model);
   const std::string title = fmt::format("{} of {} over commits", s.metric, s.model);
   std::string o =
@@ -907,7 +916,7 @@ std::string History::plot_html(const std::string& metric, const std::string& mod
       "td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#f3f3f3}"
       "td.c{font-family:monospace;text-align:left}</style>\n</head>\n<body>\n<h1>" +
       html_escape(title) + "</h1>\n<p>" + html_escape(direction_words(s.direction)) + "; history " +
-      html_escape(path_) + "; the band is mean &#177; ci95 over each run's replications.</p>\n" + svg_for(s) +
+      html_escape(path_) + "; the band is mean &#177; ci95 over each run's replications.</p>\n" + svg_for(s, log_scale) +
       "<table>\n<tr><th>run</th><th>commit</th><th>added (UTC)</th><th>mean</th><th>ci95</th><th>replications</th></tr>\n";
   for (const auto& p : s.points)
     o += fmt::format("<tr><td>{}</td><td class=\"c\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", p.run,

@@ -96,8 +96,9 @@ class History {
   // before the newest run), or "previous" (the run before the newest that has the model and metric).
   CheckDecision check(const std::string& metric, const std::string& model, const std::string& against) const;
 
-  std::string plot_svg(const std::string& metric, const std::string& model = "") const;
-  std::string plot_html(const std::string& metric, const std::string& model = "") const;
+  // log_scale: the y axis in decades (refused unless every value is positive). The legend sits beside the plot.
+  std::string plot_svg(const std::string& metric, const std::string& model = "", bool log_scale = false) const;
+  std::string plot_html(const std::string& metric, const std::string& model = "", bool log_scale = false) const;
 
   const std::string& path() const { return path_; }
 

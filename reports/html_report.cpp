@@ -40,13 +40,9 @@ std::string tick(double x) {
   return fmt::format("{:.4g}", x);
 }
 
-std::string direction_words(MetricDirection d) {
-  switch (d) {
-    case MetricDirection::lower: return "lower is better";
-    case MetricDirection::higher: return "higher is better";
-    case MetricDirection::closer_to_ground_truth: return "closer to ground truth is better";
-  }
-  return "";
+// Code points, not bytes: a label's width on the page.
+std::size_t display_chars(const std::string& s) {
+  return static_cast<std::size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
 }
 
 std::string header_text(const TableColumn& c) {
@@ -61,7 +57,7 @@ std::string table_html(const PaperTable& t, int decimals) {
   out += "</tr></thead>\n<tbody>\n";
   for (const auto& r : t.rows) {
     out += r.ground_truth ? "<tr class=\"gt\">" : "<tr>";
-    out += "<td>" + html_escape(r.model) + "</td>";
+    out += "<td>" + html_escape(r.model) + (r.note ? fmt::format(" <sup>{}</sup>", r.note) : "") + "</td>";
     for (const auto& cell : r.cells)
       out += (cell.best ? "<td class=\"best\"><b>" : "<td>") + html_escape(plain_cell(cell, decimals)) +
              (cell.best ? "</b></td>" : "</td>");
@@ -73,7 +69,7 @@ std::string table_html(const PaperTable& t, int decimals) {
 std::string protocol_summary(const nlohmann::ordered_json& p) {
   std::string out;
   for (auto it = p.begin(); it != p.end(); ++it) {
-    if (it.value().is_null()) continue;
+    if (it.value().is_null() || it.value().is_object()) continue;  // evaluator and fingerprint: shown as the header
     const std::string v = it.value().is_string() ? it.value().get<std::string>() : it.value().dump();
     out += (out.empty() ? "" : ", ") + it.key() + "=" + v;
   }
@@ -117,7 +113,13 @@ std::vector<std::string> report_columns(const std::vector<ResultsFile>& files) {
 
 std::string bar_chart_svg(const PaperTable& t, std::size_t j, int decimals) {
   const TableColumn& col = t.columns.at(j);
-  const double W = 420, H = 290, left = 56, right = 12, top = 34, bottom = 86;
+  // Labels run at -35 degrees below the axis: about 5.6 px per character at font size 10.
+  std::size_t longest = 0;
+  for (const auto& r : t.rows) longest = std::max(longest, display_chars(r.model + (r.note ? " [9]" : "")));
+  const double label_w = 5.6 * static_cast<double>(longest);
+  const double left = std::max(56.0, 0.82 * label_w - 20.0), right = 12, top = 34;
+  const double bottom = std::max(86.0, 0.58 * label_w + 26.0);
+  const double W = std::max(420.0, left + 300.0), H = 204 + bottom;
   const double plot_w = W - left - right, plot_h = H - top - bottom;
   double lo = 0, hi = 0;
   bool any = false;
@@ -136,7 +138,9 @@ std::string bar_chart_svg(const PaperTable& t, std::size_t j, int decimals) {
   lo = std::floor(lo / step + 1e-9) * step;
   hi = std::ceil(hi / step - 1e-9) * step;
   if (hi - highest < 0.08 * (hi - lo)) hi += step;  // room for the value label above the tallest whisker
-  const int ticks = static_cast<int>(std::lround((hi - lo) / step));
+  // A precision is at most 1: its axis stops there (the top margin holds the value labels).
+  if (col.name.rfind("r_precision", 0) == 0 && highest <= 1.0 && hi > 1.0) hi = 1.0;
+  const int ticks = static_cast<int>(std::floor((hi - lo) / step + 1e-9));
   auto y = [&](double v) { return top + plot_h * (hi - v) / (hi - lo); };
 
   std::string svg = fmt::format(
@@ -168,7 +172,7 @@ std::string bar_chart_svg(const PaperTable& t, std::size_t j, int decimals) {
     const auto& r = t.rows[i];
     const auto& c = r.cells[j];
     const double cx = left + slot * (static_cast<double>(i) + 0.5);
-    std::string name = r.model.size() > 16 ? r.model.substr(0, 15) + "…" : r.model;
+    const std::string name = r.model + (r.note ? fmt::format(" [{}]", r.note) : "");
     svg += fmt::format("<text x=\"{0:.1f}\" y=\"{1}\" font-size=\"10\" text-anchor=\"end\" fill=\"#1d2733\" "
                        "transform=\"rotate(-35 {0:.1f} {1})\">{2}</text>\n",
                        cx + 3, top + plot_h + 12, html_escape(name));
@@ -203,7 +207,8 @@ std::string bar_chart_svg(const PaperTable& t, std::size_t j, int decimals) {
 }
 
 std::string render_html_report(const std::vector<ResultsFile>& files, const ReportOptions& o) {
-  const PaperTable t = build_paper_table(files, TableLayout::t2m, report_columns(files), o.decimals);
+  const Comparison compared = compare_results(files, o.allow_mixed);
+  const PaperTable t = build_paper_table(files, TableLayout::t2m, report_columns(files), o.decimals, &compared);
   std::string html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n";
   html += "<title>" + html_escape(o.title) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
   html += "<h1>" + html_escape(o.title) + "</h1>\n";
@@ -213,7 +218,10 @@ std::string render_html_report(const std::vector<ResultsFile>& files, const Repo
   html += "<h2>Results</h2>\n";
   if (t.columns.empty())
     html += "<p class=\"note\">No metrics in these results.</p>\n";
+  html += "<p class=\"note\">Evaluator: " + html_escape(t.evaluator) + "</p>\n";
   html += "<div class=\"scroll\">\n" + table_html(t, o.decimals) + "</div>\n";
+  for (std::size_t k = 0; k < t.notes.size(); ++k)
+    html += fmt::format("<p class=\"note\"><sup>{}</sup> {}</p>\n", k + 1, html_escape(t.notes[k]));
   html += "<h2>Metrics</h2>\n<div class=\"charts\">\n";
   for (std::size_t j = 0; j < t.columns.size(); ++j)
     html += "<div class=\"chart\">\n" + bar_chart_svg(t, j, o.decimals) + "</div>\n";

@@ -17,17 +17,18 @@ struct ReportOptions {
   int decimals = 3;
   // History hook: an inline <svg> fragment (e.g. FID over commits) placed in a "History" section
   // after the charts; empty = no section. The CLI's --history fills it from
-  // history_plot_svg(db, metric) (reports/history.hpp) once that lands; until then --history is
-  // refused as "not available in this build".
+  // history_plot_svg(db, metric) (reports/history.hpp).
   std::string history_svg;
   std::string history_caption;
+  bool allow_mixed = false;  // put files with different protocol fingerprints side by side (notes name evaluators)
 };
 
 // Metrics present in any row: table_column_catalog() order first, then the others in file order.
 std::vector<std::string> report_columns(const std::vector<ResultsFile>& files);
 
 // A bar chart (inline <svg>) of one table column: one bar per row with mean±ci95 whiskers, the
-// ground-truth bar grey, the best bars highlighted.
+// ground-truth bar grey, the best bars highlighted. Row labels are never cut (the margins grow with
+// them); R-precision axes stop at 1.
 std::string bar_chart_svg(const PaperTable& table, std::size_t column, int decimals);
 
 std::string render_html_report(const std::vector<ResultsFile>& files, const ReportOptions& options = {});

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "io/input_error.hpp"
@@ -18,7 +19,7 @@ bool finite(double x) { return std::isfinite(x); }
 // The value as printed at `decimals`, read back: marks compare what the reader sees.
 double printed(double x, int decimals) { return std::stod(fmt::format("{:.{}f}", x, decimals)); }
 
-std::string fixed(double x, int decimals) { return fmt::format("{:.{}f}", x, decimals); }
+std::string fixed(double x, int decimals) { return fixed_decimals(x, decimals); }
 
 // LaTeX superscript CI in the paper's style: ".003" for values below 1, "1.234" otherwise.
 std::string latex_ci(double ci, int decimals) {
@@ -106,6 +107,19 @@ TableColumn resolve_column(const std::vector<ResultsFile>& files, const std::str
   return col;
 }
 
+// The evaluator the table names, and with mixed files a note per distinct evaluator on every row.
+void label_evaluators(PaperTable& t, const Comparison& c) {
+  t.evaluator = c.evaluator_names.empty() ? "" : c.evaluator_names[0];
+  if (!c.mixed) return;
+  t.evaluator = "mixed evaluators and protocols (see the notes)";
+  for (auto& row : t.rows) {
+    const std::string note = c.evaluator_names[row.file] + " (" + c.file_labels[row.file] + ")";
+    auto it = std::find(t.notes.begin(), t.notes.end(), note);
+    if (it == t.notes.end()) it = t.notes.insert(t.notes.end(), note);
+    row.note = static_cast<int>(it - t.notes.begin()) + 1;
+  }
+}
+
 std::string header_label(const TableColumn& c) {
   return (c.group.empty() ? c.label : c.group + " " + c.label) + " " + direction_arrow(c.direction);
 }
@@ -186,8 +200,14 @@ std::vector<std::string> split_columns(const std::string& text) {
   return out;
 }
 
+std::string fixed_decimals(double x, int decimals) {
+  std::string s = fmt::format("{:.{}f}", x, decimals);
+  if (s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);  // "-0.000" reads as a sign
+  return s;
+}
+
 PaperTable build_paper_table(const std::vector<ResultsFile>& files, TableLayout layout,
-                             const std::vector<std::string>& columns, int decimals) {
+                             const std::vector<std::string>& columns, int decimals, const Comparison* comparison) {
   if (decimals < 0 || decimals > 9)
     throw InputError("", "--decimals", fmt::format("{} is outside 0..9", decimals));
   if (files.empty()) throw InputError("", "results", "no results files given");
@@ -200,80 +220,98 @@ PaperTable build_paper_table(const std::vector<ResultsFile>& files, TableLayout 
     table.columns.push_back(resolve_column(files, name, user_given));
   }
 
-  auto make_row = [&](const ResultRow& r, const std::string& source) {
-    TableRow row{r.model, source, r.ground_truth, {}};
+  const Comparison compared = comparison ? *comparison : compare_results(files, false);
+  std::map<std::string, std::set<std::size_t>> files_of_name;
+  for (std::size_t fi = 0; fi < files.size(); ++fi)
+    for (const auto& r : files[fi].rows) files_of_name[r.model].insert(fi);
+  auto make_row = [&](const ResultRow& r, std::size_t fi) {
+    const bool repeated = files_of_name[r.model].size() > 1 && (!r.ground_truth || compared.per_file_ground_truth);
+    TableRow row{repeated ? r.model + " (" + compared.file_labels[fi] + ")" : r.model, files[fi].source,
+                 r.ground_truth, {}, fi, 0};
     for (const auto& c : table.columns) {
       TableCell cell;
       if (const ResultMetric* m = r.find(c.name); m && finite(m->mean)) {
         cell.present = true;
         cell.mean = m->mean;
-        cell.ci95 = finite(m->ci95) ? m->ci95 : 0.0;
+        cell.ci_known = finite(m->ci95);
+        cell.ci95 = cell.ci_known ? m->ci95 : 0.0;
       }
       row.cells.push_back(cell);
     }
     return row;
   };
   bool have_gt = false;
-  for (const auto& f : files)
-    for (const auto& r : f.rows)
-      if (r.ground_truth && !have_gt) {
-        table.rows.push_back(make_row(r, f.source));
+  for (std::size_t fi = 0; fi < files.size(); ++fi)
+    for (const auto& r : files[fi].rows)
+      if (r.ground_truth && (!have_gt || compared.per_file_ground_truth)) {
+        table.rows.push_back(make_row(r, fi));
         have_gt = true;
+        break;
       }
-  for (const auto& f : files)
-    for (const auto& r : f.rows)
-      if (!r.ground_truth) table.rows.push_back(make_row(r, f.source));
+  for (std::size_t fi = 0; fi < files.size(); ++fi)
+    for (const auto& r : files[fi].rows)
+      if (!r.ground_truth) table.rows.push_back(make_row(r, fi));
+  label_evaluators(table, compared);
 
   // Marks: compare printed values; a quarter of the last printed digit separates ties from others.
   const double tol = 0.25 * std::pow(10.0, -decimals);
-  const TableRow* gt = !table.rows.empty() && table.rows[0].ground_truth ? &table.rows[0] : nullptr;
+  auto gt_of = [&](const TableRow& row) -> const TableRow* {  // the ground truth a row is judged against
+    for (const auto& g : table.rows)
+      if (g.ground_truth && (!compared.per_file_ground_truth || g.file == row.file)) return &g;
+    return nullptr;
+  };
   for (std::size_t j = 0; j < table.columns.size(); ++j) {
     const D dir = table.columns[j].direction;
-    if (dir == D::closer_to_ground_truth && !(gt && gt->cells[j].present)) continue;
-    const double target = dir == D::closer_to_ground_truth ? printed(gt->cells[j].mean, decimals) : 0.0;
-    auto score = [&](const TableCell& c) {  // lower is better
-      const double v = printed(c.mean, decimals);
-      return dir == D::lower ? v : dir == D::higher ? -v : std::fabs(v - target);
+    auto score = [&](const TableRow& row, double& out) {  // lower is better; false when it cannot be judged
+      const double v = printed(row.cells[j].mean, decimals);
+      if (dir != D::closer_to_ground_truth) return out = dir == D::lower ? v : -v, true;
+      const TableRow* gt = gt_of(row);
+      if (!gt || !gt->cells[j].present) return false;
+      return out = std::fabs(v - printed(gt->cells[j].mean, decimals)), true;
     };
     bool any = false;
-    double best = 0;
+    double best = 0, s = 0;
     for (const auto& row : table.rows)
-      if (!row.ground_truth && row.cells[j].present) {
-        const double s = score(row.cells[j]);
+      if (!row.ground_truth && row.cells[j].present && score(row, s)) {
         if (!any || s < best) best = s;
         any = true;
       }
     if (!any) continue;
     for (auto& row : table.rows)
-      if (!row.ground_truth && row.cells[j].present && score(row.cells[j]) <= best + tol) row.cells[j].best = true;
+      if (!row.ground_truth && row.cells[j].present && score(row, s) && s <= best + tol) row.cells[j].best = true;
   }
   return table;
 }
 
 std::string plain_cell(const TableCell& cell, int decimals) {
   if (!cell.present) return "-";
-  return fixed(cell.mean, decimals) + "±" + fixed(cell.ci95, decimals);
+  return fixed(cell.mean, decimals) + "±" + (cell.ci_known ? fixed(cell.ci95, decimals) : "n/a");
 }
 
 std::string render_markdown(const PaperTable& t, int decimals) {
-  std::string out = "| Model |";
+  std::string out = t.evaluator.empty() ? "" : "Evaluator: " + markdown_escape(t.evaluator) + "\n\n";
+  out += "| Model |";
   for (const auto& c : t.columns) out += " " + markdown_escape(header_label(c)) + " |";
   out += "\n| :--- |";
   for (std::size_t j = 0; j < t.columns.size(); ++j) out += " ---: |";
   out += '\n';
   for (const auto& r : t.rows) {
-    out += "| " + markdown_escape(r.model) + " |";
+    out += "| " + markdown_escape(r.model) + (r.note ? fmt::format(" [{}]", r.note) : "") + " |";
     for (const auto& cell : r.cells) {
       const std::string text = plain_cell(cell, decimals);
       out += " " + (cell.best ? "**" + text + "**" : text) + " |";
     }
     out += '\n';
   }
+  for (std::size_t k = 0; k < t.notes.size(); ++k) out += fmt::format("{}[{}] {}\n", k ? "" : "\n", k + 1, markdown_escape(t.notes[k]));
   return out;
 }
 
-std::string render_latex(const PaperTable& t, int decimals) {
-  std::string out = "% unihm-eval table; needs \\usepackage{booktabs}\n";
+std::string render_latex(const PaperTable& t, int decimals, bool fit) {
+  std::string out = fit ? "% unihm-eval table; needs \\usepackage{booktabs} and \\usepackage{graphicx}\n"
+                        : "% unihm-eval table; needs \\usepackage{booktabs}\n";
+  if (!t.evaluator.empty()) out += "% evaluator: " + t.evaluator + "\n";
+  if (fit) out += "{\\small\\setlength{\\tabcolsep}{3pt}\\resizebox{\\linewidth}{!}{%\n";
   out += "\\begin{tabular}{l" + std::string(t.columns.size(), 'c') + "}\n\\toprule\n";
   // Group header row (R-Precision over Top-1..3) when adjacent columns share a group.
   bool grouped = false;
@@ -311,19 +349,23 @@ std::string render_latex(const PaperTable& t, int decimals) {
   }
   out += " \\\\\n\\midrule\n";
   for (const auto& r : t.rows) {
-    out += latex_escape(r.model);
+    out += latex_escape(r.model) + (r.note ? fmt::format("$^{{{}}}$", r.note) : "");
     for (const auto& cell : r.cells) {
       if (!cell.present) {
         out += " & -";
         continue;
       }
       const std::string mean = fixed(cell.mean, decimals);
-      out += " & " + (cell.best ? "\\textbf{" + mean + "}" : mean) + "$^{\\pm" + latex_ci(cell.ci95, decimals) + "}$";
+      const std::string ci = cell.ci_known ? latex_ci(cell.ci95, decimals) : "\\mathrm{n/a}";
+      out += " & " + (cell.best ? "\\textbf{" + mean + "}" : mean) + "$^{\\pm" + ci + "}$";
     }
     out += " \\\\\n";
     if (r.ground_truth && &r != &t.rows.back()) out += "\\midrule\n";
   }
   out += "\\bottomrule\n\\end{tabular}\n";
+  if (fit) out += "}}\n";
+  for (std::size_t k = 0; k < t.notes.size(); ++k)
+    out += fmt::format("\\par{{\\footnotesize $^{{{}}}$ {}}}\n", k + 1, latex_escape(t.notes[k]));
   return out;
 }
 
@@ -334,17 +376,19 @@ std::string render_csv(const PaperTable& t) {
   for (const auto& r : t.rows) {
     out += csv_field(r.model) + (r.ground_truth ? ",true" : ",false");
     for (const auto& cell : r.cells)
-      out += cell.present ? fmt::format(",{},{}", cell.mean, cell.ci95) : std::string(",,");
+      out += !cell.present ? std::string(",,") : cell.ci_known ? fmt::format(",{},{}", cell.mean, cell.ci95)
+                                                               : fmt::format(",{},", cell.mean);
     out += '\n';
   }
   return out;
 }
 
 std::string render_paper_table(const std::vector<ResultsFile>& files, const TableOptions& o) {
-  const PaperTable t = build_paper_table(files, o.layout, o.columns, o.decimals);
+  const Comparison compared = compare_results(files, o.allow_mixed);
+  const PaperTable t = build_paper_table(files, o.layout, o.columns, o.decimals, &compared);
   switch (o.format) {
     case TableFormat::markdown: return render_markdown(t, o.decimals);
-    case TableFormat::latex: return render_latex(t, o.decimals);
+    case TableFormat::latex: return render_latex(t, o.decimals, o.latex_fit);
     case TableFormat::csv: return render_csv(t);
   }
   return "";

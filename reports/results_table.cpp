@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "evaluator/metric_catalog.hpp"
+#include "reports/paper_table.hpp"
 
 namespace unihm {
 
@@ -12,6 +13,14 @@ namespace {
 // Display width of UTF-8 text: count code points, not bytes ("±" is two bytes, one column).
 std::size_t display_width(const std::string& s) {
   return static_cast<std::size_t>(std::count_if(s.begin(), s.end(), [](char c) { return (c & 0xC0) != 0x80; }));
+}
+
+// "mean±ci95"; a null mean (nothing computed) prints "nan", a null ci95 (one replication) "n/a".
+std::string cell_text(const nlohmann::ordered_json& m, int decimals) {
+  const auto& mean = m.at("mean");
+  const auto& ci = m.at("ci95");
+  return (mean.is_number() ? fixed_decimals(mean.get<double>(), decimals) : "nan") + "±" +
+         (ci.is_number() ? fixed_decimals(ci.get<double>(), decimals) : "n/a");
 }
 
 std::string pad(const std::string& s, std::size_t width, bool left) {
@@ -41,9 +50,7 @@ std::string render_text_table(const nlohmann::ordered_json& results, int decimal
     std::vector<std::string> line{row.at("model").get<std::string>()};
     for (const auto& c : cols) {
       const auto& m = row.at("metrics");
-      line.push_back(m.contains(c) ? fmt::format("{:.{}f}±{:.{}f}", m[c].at("mean").get<double>(), decimals,
-                                                 m[c].at("ci95").get<double>(), decimals)
-                                   : "-");
+      line.push_back(m.contains(c) ? cell_text(m[c], decimals) : "-");
     }
     cells.push_back(line);
   }
