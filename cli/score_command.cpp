@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "cli/command_line.hpp"
 #include "cli/commands.hpp"
 #include "cli/progress.hpp"
 #include "cli/report_output.hpp"
@@ -11,7 +12,10 @@
 #include "io/motion_set.hpp"
 #include "evaluator/physical/physical_scoring.hpp"
 #include "evaluator/physical/physical_shards.hpp"
+#include "evaluator/plausibility.hpp"
 #include "evaluator/protocol_draws.hpp"
+#include "evaluator/set_conversion.hpp"
+#include "evaluator/set_sizes.hpp"
 #include "cli/score_options.hpp"
 #include "evaluator/shards.hpp"
 #include "io/text_file.hpp"
@@ -43,6 +47,7 @@ int run_score(const ScoreOptions& o) {
       physical = compute_physical_rows(in->gt, in->models, physical_options(o), in->settings.max_generated, spec);
     NpzArchive shard = embed_shard(in->gt, in->models, *in->extractor, in->settings, spec, progress);
     if (physical) add_physical_shard(shard, *physical, physical_options(o));
+    shard["provenance"] = NpyArray::from_strings({}, {provenance_json(in->labels).dump()});
     bar.update(0, 0, "");
     save_npz(o.out, shard);
     fmt::print("shard {} written to {}\n", o.shard, o.out);
@@ -57,6 +62,7 @@ int run_score(const ScoreOptions& o) {
   ScoreReport report = run_protocol(in->gt, in->models, *in->extractor, in->settings, progress, &recorder);
   bar.update(0, 0, "");
   report.driver = o.driver;
+  report.warnings.insert(report.warnings.begin(), in->warnings.begin(), in->warnings.end());
   if (physical) append_physical_series(report, *physical, in->settings.seed, in->settings.replications);
   if (!o.dump_draws.empty()) recorder.write(o.dump_draws);
   emit_report(report, in->labels, o.out, o.decimals);
@@ -69,8 +75,8 @@ void add_protocol_options(CLI::App* cmd, ScoreOptions& o) {
   cmd->add_option("--gen", o.gen, "generated motion set(s) (.npz), one table row each")->required();
   cmd->add_option("--label", o.labels, "row label per --gen file (default: the file name)");
   cmd->add_option("--mm", o.mm,
-                  "multimodality set per --gen file, in the same order: repeated generations with a 'group' key "
-                  "naming the prompt of each motion");
+                  "multimodality sets: one per --gen file in the same order, or LABEL=FILE for the --gen row LABEL "
+                  "(repeated generations with a 'group' key naming the prompt of each motion)");
   cmd->add_option("--features", o.features,
                   "embedding: 'kinetic' or 'geometric' (weight-free features, README documents each dimension), "
                   "'embedded' (the synthetic benchmark's trained evaluator), or an evaluator .safetensors file "
@@ -104,28 +110,81 @@ void add_protocol_options(CLI::App* cmd, ScoreOptions& o) {
   cmd->add_option("--out", o.out, "results JSON to write (written only when scoring succeeds)");
   cmd->add_option("--decimals", o.decimals, "decimals in the terminal table")->capture_default_str();
   cmd->add_flag("--quiet", o.quiet, "no progress bar");
+  cmd->add_option("--units", o.units,
+                  "the unit of every set's joints: mm | cm | m, converted to the skeleton's (metres for the 22-joint "
+                  "SMPL body)");
+  cmd->add_option("--up", o.up, "the up axis of every set: y, or z (converted to y-up)")->capture_default_str();
+  cmd->add_flag("--resample", o.resample,
+                "resample sets whose fps differs from the ground truth's to its fps (linear interpolation of joint "
+                "positions at k / fps); without it such a set is refused");
+  cmd->add_flag("--no-plausibility-check", o.no_plausibility_check,
+                "score sets even when their scale, up axis or joint order look wrong");
 }
+
+namespace {
+std::string gen_label(const ScoreOptions& o, std::size_t i) {
+  return o.labels.empty() ? std::filesystem::path(o.gen[i]).stem().string() : o.labels[i];
+}
+
+// --mm as one file per --gen file, or LABEL=FILE pairs; "" where a row has none.
+std::vector<std::string> pair_mm_files(const ScoreOptions& o) {
+  std::vector<std::string> out(o.gen.size());
+  if (o.mm.empty()) return out;
+  std::size_t labelled = 0;
+  for (const auto& m : o.mm) {
+    const auto eq = m.find('=');
+    for (std::size_t i = 0; eq != std::string::npos && i < o.gen.size(); ++i)
+      if (m.substr(0, eq) == gen_label(o, i)) {
+        if (!out[i].empty()) throw InputError("", "--mm", fmt::format("two multimodality sets for '{}'", gen_label(o, i)));
+        out[i] = m.substr(eq + 1);
+        ++labelled;
+        break;
+      }
+  }
+  if (labelled == o.mm.size()) return out;
+  std::vector<std::string> labels;
+  for (std::size_t i = 0; i < o.gen.size(); ++i) labels.push_back(gen_label(o, i));
+  if (labelled > 0 || o.mm.size() != o.gen.size())
+    throw InputError("", "--mm",
+                     fmt::format("{} --mm values for {} --gen files: give one multimodality set per --gen file, in "
+                                 "the same order, or LABEL=FILE for each (labels: {})",
+                                 o.mm.size(), o.gen.size(), fmt::join(labels, ", ")));
+  return o.mm;
+}
+
+// Loads a set, applies --units/--up/--resample, then the plausibility checks.
+MotionSet load_checked(const ScoreOptions& o, const std::string& path, double gt_fps, std::vector<std::string>& warnings) {
+  MotionSet set = load_motion_set(path);
+  convert_motion_set(set, SetConversion{o.units, o.up, o.resample ? gt_fps : 0.0}, path);
+  PlausibilityOptions p{!o.no_plausibility_check, o.resample, gt_fps};
+  for (auto& w : check_plausibility(set, path, p)) warnings.push_back(std::move(w));
+  return set;
+}
+
+}  // namespace
 
 std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o) {
   if (!o.labels.empty() && o.labels.size() != o.gen.size())
     throw InputError("", "--label", fmt::format("{} labels for {} --gen files", o.labels.size(), o.gen.size()));
-  if (o.mm.size() > o.gen.size())
-    throw InputError("", "--mm", fmt::format("{} --mm files for {} --gen files", o.mm.size(), o.gen.size()));
+  const std::vector<std::string> mm_files = pair_mm_files(o);
   auto in = std::make_unique<ScoreInputs>();
   in->extractor = make_feature_extractor(o.features, o.glove_vectors, o.glove_words);
-  in->gt = load_motion_set(o.gt);
+  in->gt = load_checked(o, o.gt, 0.0, in->warnings);
   in->gens.reserve(o.gen.size());
-  in->mms.reserve(o.mm.size());
-  for (const auto& path : o.gen) in->gens.push_back(load_motion_set(path));
-  for (const auto& path : o.mm) in->mms.push_back(load_motion_set(path));
-  in->labels = RunLabels{o.dataset, o.commit, o.gt, o.gen, o.mm};
-  for (std::size_t i = 0; i < in->gens.size(); ++i) {
-    const std::string label = o.labels.empty() ? std::filesystem::path(o.gen[i]).stem().string() : o.labels[i];
-    in->models.push_back({label, &in->gens[i], i < in->mms.size() ? &in->mms[i] : nullptr});
-  }
+  in->mms.resize(o.gen.size());
+  for (const auto& path : o.gen) in->gens.push_back(load_checked(o, path, in->gt.fps, in->warnings));
+  for (std::size_t i = 0; i < mm_files.size(); ++i)
+    if (!mm_files[i].empty()) in->mms[i] = load_checked(o, mm_files[i], in->gt.fps, in->warnings);
+  in->labels = RunLabels{o.dataset, o.commit, o.gt, o.gen, mm_files};
+  for (std::size_t i = 0; i < in->gens.size(); ++i)
+    in->models.push_back({gen_label(o, i), &in->gens[i], mm_files[i].empty() ? nullptr : &in->mms[i]});
   in->settings = o.protocol;
   in->settings.random_crops = !o.no_crops;
   apply_driver_preset(o.driver, in->settings);
+  for (auto& w : check_set_sizes(in->gt, in->models, *in->extractor, in->settings)) in->warnings.push_back(std::move(w));
+  record_provenance(in->labels, o.features, *in->extractor, in->gt, in->models,
+                    make_invocation("command line", process_argv()));
+  in->labels.replay_file = o.replay;
   return in;
 }
 

@@ -20,6 +20,9 @@ struct ScoreOptions {
   ProtocolSettings protocol;
   bool no_crops = false, quiet = false;
   int decimals = 3;
+  // Plausibility checks and explicit conversions (evaluator/plausibility.hpp, evaluator/set_conversion.hpp).
+  std::string units, up = "y";
+  bool resample = false, no_plausibility_check = false;
   // Physical metrics (score only): folders default to objects/ and scenes/ beside --gt.
   std::string objects_dir, scenes_dir, body_model, sdf_grid = "exact", scene_out_of_bounds = "free";
   float contact_threshold = 0.05f;
@@ -42,6 +45,7 @@ struct ScoreInputs {
   std::vector<ModelInput> models;
   RunLabels labels;
   ProtocolSettings settings;
+  std::vector<std::string> warnings;  // from the checks before scoring; they lead the report's warnings
 };
 std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o);
 

@@ -6,6 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
+from body_sets import body_joints
+
 
 def run(cli, *args, env=None):
     full_env = dict(os.environ, **(env or {}))
@@ -13,10 +15,10 @@ def run(cli, *args, env=None):
 
 
 def write_set(path, n=160, t=80, seed=0, step=0.02, **overrides):
-    """A valid motion set written by numpy alone: random walks of the 22 joints."""
+    """A valid motion set written by numpy alone: a body walking (tests/body_sets.py)."""
     rng = np.random.default_rng(seed)
     lengths = rng.integers(40, t + 1, size=n)
-    joints = np.cumsum(rng.normal(0, step, size=(n, t, 22, 3)), axis=1).astype(np.float32)
+    joints = body_joints(rng, n, t, step)
     for i, L in enumerate(lengths):
         joints[i, L:] = 0
     arrays = dict(joints=joints, lengths=lengths.astype(np.int64), fps=np.float64(20.0))

@@ -149,7 +149,7 @@ TEST_CASE("bad results are refused with the key named and nothing written", "[hi
   };
   const std::vector<Case> cases = {
       {"other format", [](json& r) { r["format"] = "something else"; }, "format"},
-      {"format_version 2", [](json& r) { r["format_version"] = 2; }, "format_version"},
+      {"format_version 3", [](json& r) { r["format_version"] = 3; }, "format_version"},
       {"no format_version", [](json& r) { r.erase("format_version"); }, "format_version"},
       {"no rows", [](json& r) { r.erase("rows"); }, "rows"},
       {"empty rows", [](json& r) { r["rows"] = json::array(); }, "rows"},

@@ -12,6 +12,8 @@ import time
 import numpy as np
 import pytest
 
+from body_sets import body_joints
+
 import unihm_eval as ue
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -24,7 +26,7 @@ def run(cli, *args, cwd=None):
 def write_set(path, n=120, t=60, seed=0, step=0.02):
     rng = np.random.default_rng(seed)
     lengths = rng.integers(40, t + 1, size=n)
-    joints = np.cumsum(rng.normal(0, step, size=(n, t, 22, 3)), axis=1).astype(np.float32)
+    joints = body_joints(rng, n, t, step)
     for i, L in enumerate(lengths):
         joints[i, L:] = 0
     np.savez(path, joints=joints, lengths=lengths.astype(np.int64), fps=np.float64(20.0))
@@ -175,7 +177,7 @@ def test_add_bad_results_is_exit_2_and_rolls_back(cli, scored, tmp_path, problem
     bad = copy.deepcopy(scored)
     key = None
     if problem == "version":
-        bad["format_version"], key = 2, "format_version"
+        bad["format_version"], key = 3, "format_version"
     elif problem == "format":
         bad["format"], key = "something", "format"
     elif problem == "no_rows":
@@ -327,7 +329,7 @@ def test_python_errors(scored, tmp_path):
     h = ue.History(tmp_path / "h.sqlite")
     with pytest.raises(ue.InputError, match="no runs"):
         h.check("fid", "previous")
-    bad = dict(scored, format_version=2)
+    bad = dict(scored, format_version=3)
     with pytest.raises(ue.InputError, match="format_version"):
         h.add(bad, commit="aa", verify_commit=False)
     with pytest.raises(ue.InputError, match="0123456789abcdef"):

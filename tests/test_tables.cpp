@@ -101,7 +101,7 @@ TEST_CASE("results reader names the key path of every defect", "[tables]") {
     x["format"] = "something else";
     require_key_error(x, "format");
     x = d;
-    x["format_version"] = 2;
+    x["format_version"] = 3;
     require_key_error(x, "format_version");
     x = d;
     x["format_version"] = "1";

@@ -115,7 +115,7 @@ def corrupt(doc, what):
     if what == "format":
         d["format"] = "other results"
     elif what == "format_version":
-        d["format_version"] = 2
+        d["format_version"] = 3
     elif what == "rows":
         del d["rows"]
     elif what == "rows[2].metrics.fid.ci95":
