@@ -311,7 +311,7 @@ std::string render_latex(const PaperTable& t, int decimals, bool fit) {
   std::string out = fit ? "% unihm-eval table; needs \\usepackage{booktabs} and \\usepackage{graphicx}\n"
                         : "% unihm-eval table; needs \\usepackage{booktabs}\n";
   if (!t.evaluator.empty()) out += "% evaluator: " + t.evaluator + "\n";
-  if (fit) out += "{\\small\\setlength{\\tabcolsep}{3pt}\\resizebox{\\linewidth}{!}{%\n";
+  if (fit) out += "\\noindent{\\small\\setlength{\\tabcolsep}{3pt}\\resizebox{\\linewidth}{!}{%\n";
   out += "\\begin{tabular}{l" + std::string(t.columns.size(), 'c') + "}\n\\toprule\n";
   // Group header row (R-Precision over Top-1..3) when adjacent columns share a group.
   bool grouped = false;

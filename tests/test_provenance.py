@@ -84,10 +84,13 @@ def test_embedded_evaluator_identity(cli, sets):
     assert e["sha256"] == sha256(EMBEDDED) == doc["protocol"]["evaluator_sha256"]
     assert re.fullmatch(r"[0-9a-f]{64}", e["normalisation_sha256"])
     assert "embedded synthetic evaluator" in r.stdout.splitlines()[0]
-    # The same file given by path is a Guo et al. evaluator file, named by its sha256 prefix.
-    r = score(cli, sets, "g.json", "--features", EMBEDDED)
+    # An evaluator file elsewhere is a Guo et al. evaluator file, named by its sha256 prefix.
+    shutil.copy(EMBEDDED, sets / "converted.safetensors")
+    r = score(cli, sets, "g.json", "--features", "converted.safetensors")
     assert r.returncode == 0, r.stderr
-    assert json.loads((sets / "g.json").read_text())["protocol"]["evaluator"]["kind"] in ("embedded_synthetic",)
+    g = json.loads((sets / "g.json").read_text())["protocol"]["evaluator"]
+    assert g["kind"] == "guo_et_al" and g["file"] == "converted.safetensors"
+    assert g["name"] == "Guo et al. evaluator " + sha256(EMBEDDED)[:8] and g["name"] in r.stdout.splitlines()[0]
 
 
 def test_rerun_from_the_recorded_command_line(cli, sets, tmp_path):
@@ -233,7 +236,9 @@ def test_three_motions_refused_naming_the_batch(cli, sets, tmp_path):
 
 
 def test_one_replication_has_no_interval(cli, sets):
-    r = score(cli, sets, "one.json", "--features", "kinetic", "--replications", "1")
+    r = run(cli, "score", "--gt", "gt.npz", "--gen", "mine.npz", "--replications", "1", "--quiet", "--features",
+            "kinetic", "--out", "one.json", cwd=sets)
+    assert r.returncode == 0, r.stderr
     doc = json.loads((sets / "one.json").read_text())
     assert all(m["ci95"] is None for row in doc["rows"] for m in row["metrics"].values())
     assert "±n/a" in r.stdout
@@ -363,3 +368,12 @@ def test_history_plot_legend_beside_points_and_log_scale(cli, sets, tmp_path):
         xs = [float(x) for x in re.findall(r'<circle cx="([0-9.]+)"', svg)]
         assert legend_x > plot_right > max(xs)
     assert "log scale" in (tmp_path / "p1.svg").read_text()
+
+
+def test_python_score_records_its_call(sets):
+    import unihm_eval as ue
+    res = ue.score(str(sets / "gt.npz"), [str(sets / "mine.npz")], features="kinetic", replications=2)
+    assert res["format_version"] == 2 and res["invocation"]["kind"] == "python"
+    assert "features=kinetic" in res["invocation"]["argv"]
+    assert res["inputs"]["ground_truth_sha256"] == sha256(sets / "gt.npz")
+    assert res["protocol"]["evaluator"]["name"] == "kinetic features"

@@ -54,6 +54,8 @@ def test_golden(cli, tmp_path, layout, fmt):
 def test_golden_marks_what_the_paper_marks():
     """The frozen t2m table, read by a human rule: best per column bold, ground truth first and plain."""
     lines = (GOLDEN / "table_t2m.md").read_text().splitlines()
+    assert lines[:2] == ["Evaluator: embedded synthetic evaluator", ""]  # the header names the evaluator
+    lines = lines[2:]
     assert lines[0].startswith("| Model | R-Precision Top-1 ↑ | R-Precision Top-2 ↑ | R-Precision Top-3 ↑ | FID ↓ |")
     assert "| MMD ↓ | Diversity → | MModality ↑ |" in lines[0]
     doc = fixed_doc()
@@ -71,7 +73,8 @@ def test_latex_compiles(cli, tmp_path, scored_results):
     pdflatex = shutil.which("pdflatex")
     assert pdflatex, "pdflatex is missing: bash scripts/test.sh installs texlive-latex-base and -recommended"
     for layout, src in [("t2m", scored_results), ("scene", FIXED)]:
-        r = run(cli, "table", src, FIXED, "--format", "latex", "--layout", layout, "--out", tmp_path / "t.tex")
+        r = run(cli, "table", src, FIXED, "--format", "latex", "--layout", layout, "--allow-mixed", "--out",
+                tmp_path / "t.tex")
         assert r.returncode == 0, r.stderr
         (tmp_path / "doc.tex").write_text("\\documentclass{article}\n\\usepackage{booktabs}\n\\usepackage[margin=1cm,"
                                           "landscape]{geometry}\n\\begin{document}\n\\input{t.tex}\n\\end{document}\n")
@@ -87,6 +90,8 @@ def test_scored_table_has_ground_truth_first_and_marks(cli, scored_results):
     assert r.returncode == 0, r.stderr
     doc = json.loads(scored_results.read_text())
     lines = r.stdout.splitlines()
+    assert lines[0] == "Evaluator: kinetic features"
+    lines = lines[2:]
     assert len(lines) == 2 + len(doc["rows"])
     assert doc["rows"][0]["ground_truth"]
     assert lines[2].startswith("| " + doc["rows"][0]["model"] + " |") and "**" not in lines[2]
@@ -104,9 +109,9 @@ def test_scored_table_has_ground_truth_first_and_marks(cli, scored_results):
 def test_columns_and_decimals(cli):
     r = run(cli, "table", FIXED, "--columns", "fid,diversity", "--decimals", "1")
     assert r.returncode == 0, r.stderr
-    header = r.stdout.splitlines()[0]
+    header = r.stdout.splitlines()[2]
     assert header == "| Model | FID ↓ | Diversity → |"
-    row = r.stdout.splitlines()[3]
+    row = r.stdout.splitlines()[5]
     assert all(len(x.split(".")[-1].rstrip("*")) == 1 for x in row.strip("|").split("|")[1].strip("* ").split("±"))
 
 
@@ -201,7 +206,7 @@ def test_python_columns_and_decimals():
     import unihm_eval as ue
     a = ue.render_table([FIXED], columns=["fid", "diversity"], decimals=2)
     assert a == ue.render_table([FIXED], columns="fid,diversity", decimals=2)
-    assert a.splitlines()[0] == "| Model | FID ↓ | Diversity → |"
+    assert a.splitlines()[2] == "| Model | FID ↓ | Diversity → |"
 
 
 def test_python_load_results(tmp_path):
