@@ -279,9 +279,9 @@ def test_every_flag_in_help_is_accepted(cli, verb):
         lead = re.match(r"^\s+((?:-\w,)?--[a-z][a-z0-9-]*(?:,--[a-z][a-z0-9-]*)*)", line)
         if lead:
             registered.update(re.findall(r"--[a-z][a-z0-9-]*", lead.group(1)))
-        if any(f"unihm-eval {v}" in line or f"`{v} " in line for v in other_verbs):
-            continue  # an example or a mention of another verb
-        mentioned.update(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]+)", line))
+        if any(f"unihm-eval {v}" in line or f"`{v} " in line for v in other_verbs) or "git " in line:
+            continue  # an example or a mention of another verb or of git's own flags
+        mentioned.update(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]+)(?![\w])", line))  # not --text_path (MoMask's)
     assert registered and mentioned
     assert mentioned <= registered, sorted(mentioned - registered)
 
