@@ -135,7 +135,8 @@ BuildInfo build_info() {
 InputRecord input_record(const std::string& file, const MotionSet& set) {
   InputRecord r;
   r.file = file;
-  if (!file.empty() && !set.source.empty()) r.sha256 = sha256_of_file(set.source);
+  std::error_code ec;  // a set's source may be a label ("synthetic:test"), not a file
+  if (!file.empty() && std::filesystem::is_regular_file(set.source, ec)) r.sha256 = sha256_of_file(set.source);
   r.content_sha256 = motion_set_content_sha256(set);
   r.items = set.num_motions;
   return r;
