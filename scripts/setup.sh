@@ -5,7 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(cmake ninja-build pkg-config g++ git libeigen3-dev libembree-dev libbenchmark-dev libfmt-dev
-  catch2 pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest zlib1g-dev libzip-dev
+  catch2 pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-joblib zlib1g-dev libzip-dev
   zipcmp zipmerge ziptool nlohmann-json3-dev libcli11-dev libsqlite3-dev libtinyobjloader-dev ${UNIHM_EXTRA_PACKAGES:-})
 missing=()
 for p in "${packages[@]}"; do

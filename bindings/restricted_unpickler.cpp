@@ -1,0 +1,255 @@
+// Loading that runs no code (see restricted_unpickler.hpp). The reader is Python (it subclasses the
+// pure-Python pickle._Unpickler, as joblib's NumpyUnpickler does, so that joblib's array bytes can be
+// read from the stream right after the wrapper's BUILD); its source is kept here and run once.
+#include "bindings/restricted_unpickler.hpp"
+
+#include <fmt/format.h>
+#include <pybind11/eval.h>
+#include <pybind11/numpy.h>
+
+#include <filesystem>
+
+#include "io/input_error.hpp"
+
+namespace py = pybind11;
+
+namespace unihm::bindings {
+namespace {
+
+const char* kReaderSource = R"unihm_py(
+import builtins, collections, importlib, io, pickle, zipfile, _compat_pickle
+import gzip, zlib, bz2, lzma
+import numpy as np
+from numpy.lib import format as npformat
+
+
+class LoadError(Exception):
+    """(key, message): the C++ side turns it into unihm_eval.InputError naming the file."""
+
+
+def _numpy_module(*names):
+    for name in names:
+        try:
+            return importlib.import_module(name)
+        except ImportError:
+            pass
+    raise ImportError(names[0])
+
+
+_multiarray = _numpy_module("numpy._core.multiarray", "numpy.core.multiarray")
+_numeric = _numpy_module("numpy._core.numeric", "numpy.core.numeric")
+_BUILTINS = {"dict", "list", "tuple", "set", "frozenset", "str", "bytes", "bytearray", "int", "float",
+             "complex", "bool"}
+
+
+def _latin1_encode(text, encoding="latin1"):
+    # protocol-2 pickles store bytes as _codecs.encode(str, 'latin1'); no other codec is looked up
+    if encoding not in ("latin1", "latin-1") or not isinstance(text, str):
+        raise LoadError("", f"refused: _codecs.encode with encoding {encoding!r} (only 'latin1' is built)")
+    return text.encode("latin1")
+
+
+_ALLOWED = {("numpy", "ndarray"): np.ndarray, ("numpy", "dtype"): np.dtype,
+            ("collections", "OrderedDict"): collections.OrderedDict, ("_codecs", "encode"): _latin1_encode}
+for _m in ("numpy.core.multiarray", "numpy._core.multiarray"):
+    _ALLOWED[(_m, "_reconstruct")] = _multiarray._reconstruct
+    _ALLOWED[(_m, "scalar")] = _multiarray.scalar
+for _m in ("numpy.core.numeric", "numpy._core.numeric"):
+    _ALLOWED[(_m, "_frombuffer")] = _numeric._frombuffer
+
+
+class JoblibArray:
+    """Stands in for joblib.numpy_pickle.NumpyArrayWrapper: BUILD fills its state, then the array
+    bytes that follow it in the stream are read (joblib's NumpyArrayWrapper.read_array)."""
+
+
+_JOBLIB_WRAPPERS = {("joblib.numpy_pickle", "NumpyArrayWrapper"),
+                    ("sklearn.externals.joblib.numpy_pickle", "NumpyArrayWrapper")}
+_REFUSED_HELP = ("which unihm-eval does not build: it builds only numpy arrays, dtypes and scalars, dict, "
+                 "list, tuple, set, str, bytes, int, float, bool and None (and joblib's array wrapper). "
+                 "Unpickling it could run code; re-save the arrays with np.savez where the file was made")
+
+
+def _read_exact(f, n, what):
+    data = f.read(n)
+    if len(data) != n:
+        raise LoadError("", f"truncated {what}: {len(data)} of {n} bytes")
+    return data
+
+
+def _read_joblib_array(wrapper, f):
+    state = wrapper.__dict__
+    dtype, shape, order = state.get("dtype"), tuple(state.get("shape", ())), state.get("order", "C")
+    if not isinstance(dtype, np.dtype):
+        raise LoadError("", "a joblib array wrapper without a numpy dtype")
+    if dtype.hasobject:
+        return RestrictedUnpickler(f).load()
+    if state.get("numpy_array_alignment_bytes") is not None:  # joblib >= 1.2: padding length, padding
+        _read_exact(f, _read_exact(f, 1, "joblib padding")[0], "joblib padding")
+    count = 1
+    for d in shape:
+        count *= int(d)
+    array = np.frombuffer(_read_exact(f, count * dtype.itemsize, "joblib array data"), dtype=dtype).copy()
+    array = array.reshape(shape[::-1]).transpose() if order == "F" else array.reshape(shape)
+    return array if dtype.isnative else array.astype(dtype.newbyteorder("="))
+
+
+class RestrictedUnpickler(pickle._Unpickler):
+    dispatch = dict(pickle._Unpickler.dispatch)
+
+    def __init__(self, f):
+        super().__init__(f)
+        self._stream = f
+
+    def find_class(self, module, name):
+        if self.proto < 3:  # Python 2 names, as pickle.Unpickler.find_class maps them
+            if (module, name) in _compat_pickle.NAME_MAPPING:
+                module, name = _compat_pickle.NAME_MAPPING[(module, name)]
+            elif module in _compat_pickle.IMPORT_MAPPING:
+                module = _compat_pickle.IMPORT_MAPPING[module]
+        if module == "builtins" and name in _BUILTINS:
+            return getattr(builtins, name)
+        if (module, name) in _ALLOWED:
+            return _ALLOWED[(module, name)]
+        if (module, name) in _JOBLIB_WRAPPERS:
+            return JoblibArray
+        raise LoadError("", f"refused to unpickle the global {module}.{name}, {_REFUSED_HELP}")
+
+    def persistent_load(self, pid):
+        raise LoadError("", "the pickle refers to persistent objects (as torch.save writes tensors); "
+                            "load it in PyTorch and save numpy arrays with np.savez")
+
+    def _load_build(self):
+        if isinstance(self.stack[-2], type):  # state set on a class would outlive this load
+            raise LoadError("", f"refused: the pickle sets attributes of the class {self.stack[-2].__name__}")
+        pickle._Unpickler.load_build(self)
+        if isinstance(self.stack[-1], JoblibArray):
+            self.stack.append(_read_joblib_array(self.stack.pop(), self._stream))
+
+    dispatch[pickle.BUILD[0]] = _load_build
+
+
+def _read_npy(f, key):
+    version = npformat.read_magic(f)
+    if version == (1, 0):
+        shape, fortran, dtype = npformat.read_array_header_1_0(f)
+    else:
+        shape, fortran, dtype = npformat.read_array_header_2_0(f)
+    if dtype.hasobject:  # np.save(allow_pickle=True): the object array is pickled after the header
+        return RestrictedUnpickler(f).load()
+    f.seek(0)
+    return npformat.read_array(f, allow_pickle=False)
+
+
+TORCH_HELP = ("load it in PyTorch and save numpy arrays, e.g. python3 -c \"import torch, numpy as np; "
+              "d = torch.load('IN', map_location='cpu'); np.savez('OUT.npz', **{k: np.asarray(v) for k, v in "
+              "d.items()})\"")
+
+
+def _read_zip(path):
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+        if any(n == "data.pkl" or n.endswith("/data.pkl") for n in names):
+            raise LoadError("", "this is a torch.save archive (a zip holding data.pkl), not a numpy file: "
+                                + TORCH_HELP)
+        out = {}
+        for n in names:
+            if n.endswith(".npy"):
+                with z.open(n) as f:
+                    out[n[:-4]] = _read_npy(f, n[:-4])
+        if not out:
+            raise LoadError("", "a zip archive without .npy members (not an .npz)")
+        return out
+
+
+_LEGACY_TORCH = bytes.fromhex("8a0a6cfc9c46f9206aa85019")  # torch's legacy magic number, pickled
+
+
+def _open_pickle(path, head):
+    # joblib.dump(compress=...) writes one of these streams around the pickle
+    for magic, module in ((b"\x1f\x8b", gzip), (b"BZh", bz2), (b"\xfd7zXZ", lzma)):
+        if head.startswith(magic):
+            with module.open(path, "rb") as f:
+                return io.BytesIO(f.read())
+    if head[:1] == b"\x78":
+        with open(path, "rb") as f:
+            return io.BytesIO(zlib.decompress(f.read()))
+    return open(path, "rb")
+
+
+def load(path):
+    with open(path, "rb") as f:
+        head = f.read(16)
+    try:
+        if head.startswith(b"\x93NUMPY"):
+            with open(path, "rb") as f:
+                return _read_npy(f, "<npy>")
+        if head.startswith(b"PK\x03\x04") or head.startswith(b"PK\x05\x06"):
+            return _read_zip(path)
+        if head[2:14] == _LEGACY_TORCH:
+            raise LoadError("", "this is a legacy torch.save file, not a numpy file: " + TORCH_HELP)
+        with _open_pickle(path, head) as f:
+            if f.read(1) != b"\x80":
+                raise LoadError("", "not a .npy, .npz, pickle or joblib file (first bytes " + repr(head[:8]) + ")")
+            f.seek(0)
+            return RestrictedUnpickler(f).load()
+    except LoadError:
+        raise
+    except Exception as e:  # a damaged stream: say what failed
+        raise LoadError("", f"cannot read the file: {type(e).__name__}: {e}")
+)unihm_py";
+
+py::dict& reader() {
+  static py::dict* ns = [] {
+    auto* d = new py::dict();  // leaked on purpose: lives as long as the interpreter
+    (*d)["__builtins__"] = py::module_::import("builtins");
+    py::exec(kReaderSource, *d);
+    return d;
+  }();
+  return *ns;
+}
+
+std::string describe(const py::handle& obj) {
+  if (py::isinstance<py::array>(obj)) {
+    py::array a = py::reinterpret_borrow<py::array>(obj);
+    return fmt::format("an array of dtype {} and shape {}", py::str(a.dtype()).cast<std::string>(),
+                       py::str(obj.attr("shape")).cast<std::string>());
+  }
+  return fmt::format("a {}", py::str(py::type::of(obj).attr("__name__")).cast<std::string>());
+}
+
+}  // namespace
+
+py::object load_restricted(const std::string& path, const char* what) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
+  py::dict& ns = reader();
+  try {
+    return ns["load"](path);
+  } catch (py::error_already_set& e) {
+    if (e.matches(ns["LoadError"])) {
+      py::tuple args = e.value().attr("args");
+      throw InputError(path, args[0].cast<std::string>(),
+                       fmt::format("{} (reading {})", args[1].cast<std::string>(), what));
+    }
+    throw InputError(path, "", fmt::format("cannot read {}: {}", what, e.what()));
+  }
+}
+
+py::dict load_restricted_dict(const std::string& path, const char* what) {
+  py::object obj = load_restricted(path, what);
+  // np.savez(path, results): one member arr_0 holding the np.save'd dict (MDM's vis_utils reads it so)
+  if (py::isinstance<py::dict>(obj)) {
+    py::dict d = obj.cast<py::dict>();
+    if (d.size() == 1 && d.contains("arr_0")) obj = d["arr_0"];
+  }
+  if (py::isinstance<py::array>(obj)) {
+    py::array a = obj.cast<py::array>();
+    if (a.ndim() == 0 && a.dtype().kind() == 'O') obj = obj.attr("item")();
+  }
+  if (py::isinstance<py::dict>(obj)) return obj.cast<py::dict>();
+  throw InputError(path, "", fmt::format("expected {} (a dict, as np.save of a dict writes it), got {}", what,
+                                         describe(obj)));
+}
+
+}  // namespace unihm::bindings
