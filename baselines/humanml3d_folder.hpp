@@ -1,5 +1,7 @@
 #pragma once
 // The HumanML3D ground-truth side -> a motion set.
+// Mirrors the selection of Text2MotionDatasetV2.__init__ (HumanML3D's loader, as copied into e.g.
+// motion-diffusion-model data_loaders/humanml/data/dataset.py) over HumanML3D's own folders.
 //
 // Input layout: the dataset root with `new_joints/<id>.npy` float (T, 22, 3), `new_joint_vecs/<id>.npy`
 // float (T, 263) (the same T: HumanML3D's new_joints are recovered from the vectors), `texts/<id>.txt`

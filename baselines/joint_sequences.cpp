@@ -58,15 +58,18 @@ std::vector<float> load_joint_npy(const std::string& path, bool leading_one, std
   return joints;
 }
 
-std::vector<std::string> read_text_lines(const std::string& path) {
+std::vector<std::string> read_all_lines(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the text file");
   std::vector<std::string> lines;
   std::string line;
-  while (std::getline(in, line)) {
-    line = strip(line);
-    if (!line.empty()) lines.push_back(line);
-  }
+  while (std::getline(in, line)) lines.push_back(strip(line));
+  return lines;
+}
+
+std::vector<std::string> read_text_lines(const std::string& path) {
+  std::vector<std::string> lines = read_all_lines(path);
+  lines.erase(std::remove(lines.begin(), lines.end(), std::string()), lines.end());
   return lines;
 }
 
@@ -108,22 +111,26 @@ NamedCaptions read_named_captions(const std::string& path) {
   return out;
 }
 
-void attach_captions(std::vector<JointSequence>& sequences, const std::vector<std::string>& names,
-                     const std::string& folder, const std::string& captions_file) {
+std::int64_t attach_captions(std::vector<JointSequence>& sequences, const std::vector<std::string>& names,
+                             const std::string& folder, const std::string& captions_file) {
   if (!captions_file.empty()) {
     NamedCaptions named = read_named_captions(captions_file);
+    std::int64_t skipped = 0;
     for (std::size_t c = 0; c < named.names.size(); ++c) {
       auto it = std::find(names.begin(), names.end(), named.names[c]);
-      if (it == names.end())
-        throw InputError(captions_file, named.names[c],
-                         fmt::format("no motion of that name in {} (names are the file names without the suffix)",
-                                     folder));
+      if (it == names.end()) {
+        ++skipped;  // a motion of the split that is not in the folder
+        continue;
+      }
       sequences[static_cast<std::size_t>(it - names.begin())].texts.push_back(named.captions[c]);
     }
     for (std::size_t i = 0; i < names.size(); ++i)
       if (sequences[i].texts.empty())
-        throw InputError(captions_file, names[i], "no caption for this motion");
-    return;
+        throw InputError(captions_file, names[i],
+                         fmt::format("no caption for this motion ({} in {}; names are the file names without the "
+                                     "suffix)",
+                                     sequences[i].file, folder));
+    return skipped;
   }
   std::vector<std::string> side(names.size());
   bool any = false;
@@ -132,7 +139,7 @@ void attach_captions(std::vector<JointSequence>& sequences, const std::vector<st
     std::error_code ec;
     any = any || fs::is_regular_file(side[i], ec);
   }
-  if (!any) return;
+  if (!any) return 0;
   for (std::size_t i = 0; i < names.size(); ++i) {
     std::error_code ec;
     if (!fs::is_regular_file(side[i], ec))
@@ -141,6 +148,7 @@ void attach_captions(std::vector<JointSequence>& sequences, const std::vector<st
     sequences[i].texts = read_text_lines(side[i]);
     if (sequences[i].texts.empty()) throw InputError(side[i], "", "the caption file is empty");
   }
+  return 0;
 }
 
 MotionSet pack_joint_sequences(std::vector<JointSequence>&& sequences, double fps, const std::string& label) {

@@ -25,6 +25,8 @@ std::vector<float> load_joint_npy(const std::string& path, bool leading_one, std
 // The non-blank lines of a UTF-8 text file, surrounding whitespace stripped (a missing or unreadable
 // file is an InputError naming it).
 std::vector<std::string> read_text_lines(const std::string& path);
+// Every line (as Python's readlines sees them), surrounding whitespace stripped, blank ones kept.
+std::vector<std::string> read_all_lines(const std::string& path);
 
 // The regular files of `folder` whose name ends with `suffix`, sorted by name. A missing folder, or
 // one without any such file, is an InputError naming the folder.
@@ -39,12 +41,13 @@ struct NamedCaptions {
 NamedCaptions read_named_captions(const std::string& path);
 
 // Captions of named motions (T2M-GPT, MLD): with `captions_file` ("" for none), the file's
-// "name<TAB>caption" lines (every motion needs at least one; a name matching no motion is an error);
-// otherwise `<folder>/<name>.txt` beside each motion (every non-blank line one caption, HumanML3D
+// "name<TAB>caption" lines (every motion needs at least one; lines naming no motion, e.g. the rest of
+// a test split whose motions were not generated, are skipped and counted); otherwise
+// `<folder>/<name>.txt` beside each motion (every non-blank line one caption, HumanML3D
 // `caption#tokens#from#to` lines kept whole) when any such file exists, and then every motion needs
-// one; otherwise no texts.
-void attach_captions(std::vector<JointSequence>& sequences, const std::vector<std::string>& names,
-                     const std::string& folder, const std::string& captions_file);
+// one; otherwise no texts. Returns the number of caption lines skipped.
+std::int64_t attach_captions(std::vector<JointSequence>& sequences, const std::vector<std::string>& names,
+                             const std::string& folder, const std::string& captions_file);
 
 // N = sequences.size(), T = the longest; joints past a motion's frames are 0; texts (N, K) padded
 // with "" to the largest K (no texts key when no sequence has one); group set when every sequence

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "io/input_error.hpp"
@@ -60,8 +61,19 @@ MotionSet motion_set_from_mdm(const MdmResults& r, const std::string& label) {
           set.frame(i, f)[j * 3 + c] = std::isfinite(in[f]) ? in[f] : 0.0f;  // padding: kept, NaN/inf -> 0
         }
       }
-  for (const auto& caption : r.text) set.texts.push_back({caption});
-  set.texts_flat = !set.texts.empty();
+  // generate.py --unconstrained writes 'unconstrained' for every motion: a placeholder, not a caption
+  const bool placeholder = std::all_of(r.text.begin(), r.text.end(), [](const std::vector<std::string>& t) {
+    return t.size() == 1 && t[0] == "unconstrained";
+  });
+  std::size_t k = 0;
+  for (const auto& t : r.text) k = std::max(k, t.size());
+  if (!placeholder && k > 0) {
+    for (auto t : r.text) {
+      t.resize(k);
+      set.texts.push_back(std::move(t));
+    }
+    set.texts_flat = k == 1;
+  }
   if (r.num_repetitions > 1)
     for (std::int64_t i = 0; i < n; ++i) set.group.push_back(i % r.num_samples);
   validate_motion_set(set, label);

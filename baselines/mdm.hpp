@@ -1,14 +1,20 @@
 #pragma once
 // MDM `results.npy` -> a motion set.
 //
-// Input layout (MDM's sample scripts: np.save of a dict, i.e. a pickle): `motion` float (N, 22, 3, T)
-// xyz joints (metres, y-up, 20 fps), `text` a list of N captions, `lengths` (N,) valid frames,
-// `num_samples`, `num_repetitions` with N = num_samples * num_repetitions and item index
-// rep * num_samples + sample. Pickles are not read in C++: the Python function unihm_eval.convert_mdm
-// unpickles with numpy and fills MdmResults; this builds the set: joints (N, T, 22, 3) with
-// joints[i, t, j, c] = motion[i, j, c, t], lengths, texts (N,) from `text`, fps 20, and group = the
-// sample index when num_repetitions > 1 (the repetitions of one prompt, for `score --mm`). Frames past
-// a motion's length are kept as MDM wrote them (non-finite values there become 0).
+// Mirrors MDM's sample/generate.py main() (GuyTevet/motion-diffusion-model): np.save(results.npy,
+// {'motion', 'text', 'lengths', 'num_samples', 'num_repetitions'}), a pickle read from Python by
+// unihm_eval.convert_mdm (bindings/restricted_unpickler.hpp: no code runs), which fills MdmResults.
+// `motion` float (N, 22, 3, T) xyz joints (metres, y-up, 20 fps), N = num_samples * num_repetitions,
+// item index rep * num_samples + sample; `lengths` (N,) valid frames. Variants read:
+// - `text`: N captions; with DiP's --dynamic_text_path each entry is the list of prompts of the
+//   motion's consecutive segments (one per --pred_len frames): texts (N, K) = those K prompts in order.
+// - --unconstrained: generate.py stores the placeholder 'unconstrained' for every motion; when every
+//   caption is exactly that, the set has no texts.
+// - visualize/vis_utils.py npy2obj also reads the dict wrapped by np.savez (member arr_0).
+// The set: joints (N, T, 22, 3) with joints[i, t, j, c] = motion[i, j, c, t], lengths, texts, fps 20,
+// and group = the sample index when num_repetitions > 1 (the repetitions of one prompt, for
+// `score --mm`). Frames past a motion's length are kept as MDM wrote them (non-finite values there
+// become 0). KIT runs (21 joints) are not read here.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -20,7 +26,7 @@ namespace unihm::baselines {
 
 struct MdmResults {
   NpyArray motion;                  // (N, 22, 3, T)
-  std::vector<std::string> text;    // N captions (empty vector: no texts)
+  std::vector<std::vector<std::string>> text;  // N captions, or N lists of segment prompts (DiP); empty: none
   NpyArray lengths;                 // (N,)
   std::int64_t num_samples = 0;
   std::int64_t num_repetitions = 0;

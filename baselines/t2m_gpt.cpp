@@ -1,13 +1,15 @@
 // T2M-GPT `<name>_pred.npy` folder -> motion set (layout in t2m_gpt.hpp).
 #include "baselines/t2m_gpt.hpp"
 
+#include <fmt/format.h>
+
 #include <filesystem>
 
 #include "baselines/joint_sequences.hpp"
 
 namespace unihm::baselines {
 
-MotionSet convert_t2m_gpt(const std::string& folder, const std::string& captions_file) {
+MotionSet convert_t2m_gpt(const std::string& folder, const std::string& captions_file, std::string* note) {
   const std::string suffix = "_pred.npy";
   std::vector<JointSequence> sequences;
   std::vector<std::string> names;
@@ -19,7 +21,10 @@ MotionSet convert_t2m_gpt(const std::string& folder, const std::string& captions
     names.push_back(file.substr(0, file.size() - suffix.size()));
     sequences.push_back(std::move(s));
   }
-  attach_captions(sequences, names, folder, captions_file);
+  const std::int64_t skipped = attach_captions(sequences, names, folder, captions_file);
+  if (note)
+    *note = skipped == 0 ? "" : fmt::format("{} caption lines of {} name no motion of the folder (skipped)", skipped,
+                                            captions_file);
   return pack_joint_sequences(std::move(sequences), 20.0, folder);
 }
 

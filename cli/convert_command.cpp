@@ -49,7 +49,7 @@ int run_convert(const ConvertOptions& o) {
   }
   if (f != "momask") refuse(o.ik, "--ik", f);
   if (f != "omomo" && f != "chois") refuse(o.fold_object_scale, "--fold-object-scale", f);
-  if (f == "mdm" || f == "humanml3d" || f == "omomo" || f == "chois") refuse(captions, "--captions", f);
+  if (f == "mdm" || f == "humanml3d") refuse(captions, "--captions", f);
 
   MotionSet set;
   std::string note;
@@ -64,10 +64,10 @@ int run_convert(const ConvertOptions& o) {
                     o.out, in));
   } else if (f == "t2m-gpt") {
     need_one_input(o);
-    set = baselines::convert_t2m_gpt(o.inputs[0], o.captions);
+    set = baselines::convert_t2m_gpt(o.inputs[0], o.captions, &note);
   } else if (f == "mld") {
     need_one_input(o);
-    set = baselines::convert_mld(o.inputs[0], o.captions);
+    set = baselines::convert_mld(o.inputs[0], o.captions, &note);
   } else if (f == "momask") {
     need_one_input(o);
     set = baselines::convert_momask(o.inputs[0], o.captions, o.ik);
@@ -87,24 +87,29 @@ int run_convert(const ConvertOptions& o) {
       std::vector<std::string> files;
       std::error_code ec;
       if (fs::is_directory(in, ec)) {
-        for (const auto& e : fs::directory_iterator(in, ec))
-          if (e.path().extension() == ".npz" || e.path().extension() == ".npy") files.push_back(e.path().string());
+        for (const auto& e : fs::directory_iterator(in, ec)) {
+          const std::string ext = e.path().extension().string();
+          if (ext == ".npz" || ext == ".npy" || ext == ".p" || ext == ".pkl") files.push_back(e.path().string());
+        }
         std::sort(files.begin(), files.end());
         if (files.empty()) throw InputError(in, "", "no .npz sequence files in the folder");
       } else {
         files.push_back(in);
       }
       for (const auto& file : files) {
-        if (fs::path(file).extension() == ".npy")
+        const std::string ext = fs::path(file).extension().string();
+        if (ext == ".npy" || ext == ".p" || ext == ".pkl")
           throw InputError(
               file, "",
-              fmt::format("an np.save'd dict .npy is a pickle, which unihm-eval reads only from Python. Run:\n"
+              fmt::format("a pickle (np.save'd dict, or OMOMO's joblib dataset file), which unihm-eval reads only "
+                          "from Python, with a loader that runs no code. Run:\n"
                           "  PYTHONPATH=build/python /usr/bin/python3 -c \"import unihm_eval as ue; "
-                          "ue.save_motion_set('{}', **ue.convert_omomo_chois(['{}']))\"",
-                          o.out, file));
+                          "ue.save_motion_set('{}', **ue.convert_omomo_chois(['{}']{}))\"",
+                          o.out, file, o.captions_given ? fmt::format(", captions='{}'", o.captions) : ""));
         seqs.push_back(baselines::load_hoi_npz(file));
       }
     }
+    if (o.captions_given) baselines::attach_hoi_captions(seqs, o.captions);
     baselines::HoiOptions h;
     h.fold_scale = o.fold_object_scale;
     set = baselines::convert_omomo_chois(seqs, h);
@@ -126,20 +131,28 @@ void add_convert_command(CLI::App& app, Action& action) {
   cmd->footer(
       "Adapters (--from) and their inputs, one example each:\n"
       "  mdm        MDM's results.npy (a pickle): converted from Python; the CLI prints the command\n"
+      "             (also DiP's --dynamic_text_path, --unconstrained, the np.savez-wrapped dict)\n"
       "             unihm-eval convert --from mdm results.npy --out mdm.npz\n"
       "  t2m-gpt    folder of <name>_pred.npy (1, T, 22, 3); captions from <name>.txt or --captions\n"
+      "             (a whole-split captions file: names without a motion are skipped and counted)\n"
       "             unihm-eval convert --from t2m-gpt out/ --out t2m_gpt.npz\n"
-      "  momask     MoMask's joints/ folder of sample{k}_repeat{r}_len{L}.npy (L, 22, 3); group = k;\n"
-      "             --captions = the --text_path prompt file (line k = sample k); --ik for the _ik files\n"
+      "  momask     gen_t2m.py's <out>/joints/<k>/sample{k}_repeat{r}_len{L}.npy (L, 22, 3); group = k;\n"
+      "             --captions = the --text_path prompt file (line k = sample k, cut at '#': text#NA);\n"
+      "             --ik for the _ik files\n"
       "             unihm-eval convert --from momask generation/joints/ --captions prompts.txt --out momask_mm.npz\n"
       "  humanml3d  dataset root with new_joints/, new_joint_vecs/, texts/ and <split>.txt; keeps\n"
       "             40 <= T < 200 frames and from/to segments as the reference dataset does\n"
       "             unihm-eval convert --from humanml3d HumanML3D/ --split test --out gt.npz\n"
-      "  mld        folder of <name>.npy (T, 22, 3); captions from <name>.txt or --captions\n"
-      "             unihm-eval convert --from mld samples/ --out mld.npz\n"
-      "  omomo      (or chois) one .npz per sequence (trans, root_orient, pose_body, obj_*), or folders\n"
-      "             of them; z-up -> y-up, 30 fps, joints by SMPL forward kinematics\n"
-      "             unihm-eval convert --from omomo seqs/ --out omomo.npz\n\n"
+      "  mld        demo.py's samples folder: <task>_<len>_batch<b>_<i>[_<rep>].npy in MLD's index order\n"
+      "             (_ref.npy ground truth skipped; group per repeated prompt), or --allinone's\n"
+      "             <task>_<len>_all.npy (N, R, T, 22, 3); captions from the .txt files beside them\n"
+      "             unihm-eval convert --from mld samples_2023/ --out mld.npz\n"
+      "  omomo      (or chois) one .npz per sequence (trans, root_orient, pose_body, obj_*), CHOIS's\n"
+      "             res_npz_files/<seq>.npz (global_jpos), or folders of them; z-up -> y-up, 30 fps;\n"
+      "             --captions = a folder of caption .json (CHOIS's text_json_files/). OMOMO's joblib\n"
+      "             dataset file and .npy dicts: from Python (the CLI prints the command)\n"
+      "             unihm-eval convert --from omomo seqs/ --out omomo.npz\n"
+      "             unihm-eval convert --from chois res_npz_files/ --captions text_json_files/ --out chois.npz\n\n"
       "--captions FILE for t2m-gpt and mld: lines 'name<TAB>caption'. baselines/*.hpp document each layout.\n"
       "Exit codes: 0 written, 2 bad input (the message names the file and the key; nothing is written).");
   cmd->add_option("--from", o->from, std::string("adapter: ") + kAdapters)
@@ -147,7 +160,8 @@ void add_convert_command(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"mdm", "t2m-gpt", "momask", "humanml3d", "mld", "omomo", "chois"}));
   cmd->add_option("inputs", o->inputs, "input file(s) or folder(s)")->required();
   cmd->add_option("--out", o->out, "motion set .npz to write")->required();
-  auto* cap = cmd->add_option("--captions", o->captions, "captions/prompts file (t2m-gpt, mld, momask)");
+  auto* cap = cmd->add_option("--captions", o->captions,
+                              "captions/prompts file (t2m-gpt, mld, momask) or caption .json folder (omomo/chois)");
   auto* split = cmd->add_option("--split", o->split, "humanml3d: split name (<root>/<split>.txt) or a split file path")
                     ->capture_default_str();
   auto* minf = cmd->add_option("--min-frames", o->min_frames, "humanml3d: keep motions with T >= this")

@@ -34,6 +34,11 @@ const std::vector<ExtraSpec>& extra_specs() {
       {"object_trans", Kind::floating, {kN, kT, 3}},
       {"object_rot", Kind::floating, {kN, kT, 3, 3}},
       {"object_scale", Kind::floating, {kN}},  // world = s R v + t (OMOMO); 1 when absent
+      // second part of a two-part object (OMOMO's mop, vacuum); name "" for one-part objects
+      {"object_bottom_name", Kind::unicode, {kN}},
+      {"object_bottom_trans", Kind::floating, {kN, kT, 3}},
+      {"object_bottom_rot", Kind::floating, {kN, kT, 3, 3}},
+      {"object_bottom_scale", Kind::floating, {kN}},
       {"scene_name", Kind::unicode, {kN}},
   };
   return specs;
@@ -94,7 +99,7 @@ void check_extra(const std::string& key, const NpyArray& a, std::int64_t n, std:
   else
     check_dtype(a.is_floating(), a, "float32 or float64", label, key);
   check_shape(a, spec->dims, n, t, label, key);
-  if (key == "object_scale") {
+  if (key == "object_scale" || key == "object_bottom_scale") {
     const std::vector<double> s = a.to_float64();
     for (std::size_t i = 0; i < s.size(); ++i)
       if (!std::isfinite(s[i]) || !(s[i] > 0))
@@ -125,7 +130,10 @@ void read_joints(const NpyArray& a, MotionSet& set, const std::string& label) {
   check_dtype(a.is_floating(), a, "float32 (or float64)", label, "joints");
   if (a.shape.size() != 4 || a.shape[2] != kNumJoints || a.shape[3] != 3)
     throw InputError(label, "joints",
-                     fmt::format("wrong shape: expected (N, T, 22, 3), got {}", shape_text(a.shape)));
+                     fmt::format("wrong shape: expected (N, T, 22, 3), got {}{}", shape_text(a.shape),
+                                 a.shape.size() == 4 && a.shape[1] == kNumJoints && a.shape[2] == 3
+                                     ? " (MDM's (N, 22, 3, T) layout? use joints.transpose(0, 3, 1, 2))"
+                                     : ""));
   set.num_motions = a.shape[0];
   set.max_frames = a.shape[1];
   if (set.num_motions == 0) throw InputError(label, "joints", "no motions (N = 0)");

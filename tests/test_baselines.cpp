@@ -65,7 +65,7 @@ TEST_CASE("MDM: (N, 22, 3, T) is transposed to (N, T, 22, 3), groups are sample 
   baselines::MdmResults r;
   r.motion = NpyArray::from_float32({n, 22, 3, t}, motion.data());
   r.lengths = NpyArray::from_int64({n}, lengths.data());
-  r.text = {"walk", "run", "walk", "run"};
+  r.text = {{"walk"}, {"run"}, {"walk"}, {"run"}};
   r.num_samples = ns;
   r.num_repetitions = reps;
   MotionSet s = baselines::motion_set_from_mdm(r, "results.npy");

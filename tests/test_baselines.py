@@ -1,6 +1,7 @@
 """The adapters (baselines/): other systems' outputs in their real layouts -> motion sets, through
 the Python functions unihm_eval.convert_* and `unihm-eval convert`. Every bad layout raises
 InputError naming the file and key (CLI: exit 2, nothing written)."""
+import json
 import os
 import subprocess
 
@@ -131,9 +132,9 @@ def test_t2m_gpt_captions_file(tmp_path):
     (tmp_path / "caps.tsv").write_text("y\tsecond\nx\tfirst\ny\tsecond again\n")
     s = ue.convert_t2m_gpt(tmp_path, captions=tmp_path / "caps.tsv")
     assert s["texts"].tolist() == [["first", ""], ["second", "second again"]]
-    (tmp_path / "bad.tsv").write_text("x\tfirst\nz\tnobody\n")
-    with pytest.raises(ue.InputError, match=r"bad\.tsv: key 'z'"):
-        ue.convert_t2m_gpt(tmp_path, captions=tmp_path / "bad.tsv")
+    (tmp_path / "extra.tsv").write_text("x\tfirst\ny\tsecond\nz\tnobody\n")  # z: no such motion, skipped
+    with pytest.warns(UserWarning, match=r"1 caption lines of .*extra\.tsv name no motion"):
+        assert ue.convert_t2m_gpt(tmp_path, captions=tmp_path / "extra.tsv")["texts"].tolist() == [["first"], ["second"]]
     (tmp_path / "short.tsv").write_text("x\tfirst\n")
     with pytest.raises(ue.InputError, match=r"short\.tsv: key 'y': no caption"):
         ue.convert_t2m_gpt(tmp_path, captions=tmp_path / "short.tsv")
@@ -176,7 +177,7 @@ def test_momask_grouping_and_order(cli, tmp_path):
     rng = np.random.default_rng(2)
     arrays = write_momask(tmp_path, rng, [(1, 0, 6), (0, 1, 4), (0, 0, 5), (10, 0, 3), (2, 0, 7)])
     (tmp_path / "prompts.txt").write_text("a man walks#5\nrun#fast\nsit\n\n")
-    with pytest.raises(ue.InputError, match=r"prompts\.txt.*3 prompt lines.*sample 10"):
+    with pytest.raises(ue.InputError, match=r"prompts\.txt.*4 prompt lines.*sample 10"):
         ue.convert_momask(tmp_path, prompts=tmp_path / "prompts.txt")
     os.remove(tmp_path / "sample10_repeat0_len3.npy")
     os.remove(tmp_path / "sample10_repeat0_len3_ik.npy")
@@ -187,7 +188,7 @@ def test_momask_grouping_and_order(cli, tmp_path):
     for i, key in enumerate(order):
         L = arrays[key].shape[0]
         np.testing.assert_array_equal(s["joints"][i, :L], arrays[key])
-    assert s["texts"].tolist() == [["a man walks"], ["a man walks"], ["run#fast"], ["sit"]]
+    assert s["texts"].tolist() == [["a man walks"], ["a man walks"], ["run"], ["sit"]]  # gen_t2m.py: split('#')[0]
     ik = ue.convert_momask(tmp_path, ik=True)
     np.testing.assert_array_equal(ik["joints"][1, :4], arrays[(0, 1)] + 1)
     assert "texts" not in ik
@@ -410,13 +411,20 @@ def test_omomo_z_up_conversion(cli, tmp_path):
 
 
 def test_omomo_scale(cli, tmp_path):
+    # a scale constant over the sequence is the schema's object_scale
     np.savez(tmp_path / "s.npz", **hoi_sequence(scale=1.5))
-    with pytest.raises(ue.InputError, match=r"s\.npz: key 'obj_scale'.*fold"):
-        ue.convert_omomo_chois(tmp_path / "s.npz")
-    assert_refused(cli, tmp_path / "o.npz", "--from", "omomo", tmp_path / "s.npz", words=("obj_scale",))
-    s = ue.convert_omomo_chois(tmp_path / "s.npz", fold_scale=True)
-    np.testing.assert_allclose(s["object_rot"][0, 1], 1.5 * C @ rot_z(0.3), atol=1e-6)
-    r = run(cli, "convert", "--from", "omomo", tmp_path / "s.npz", "--fold-object-scale", "--out", tmp_path / "o.npz")
+    s = ue.convert_omomo_chois(tmp_path / "s.npz")
+    np.testing.assert_allclose(s["object_scale"], [1.5])
+    np.testing.assert_allclose(s["object_rot"][0, 1], C @ rot_z(0.3), atol=1e-6)
+    # one that varies needs folding
+    varying = hoi_sequence(obj_scale=np.linspace(1.0, 1.2, 6).astype(np.float32))
+    np.savez(tmp_path / "v.npz", **varying)
+    with pytest.raises(ue.InputError, match=r"v\.npz: key 'obj_scale'.*frame 1.*fold"):
+        ue.convert_omomo_chois(tmp_path / "v.npz")
+    assert_refused(cli, tmp_path / "o.npz", "--from", "omomo", tmp_path / "v.npz", words=("obj_scale",))
+    s = ue.convert_omomo_chois(tmp_path / "v.npz", fold_scale=True)
+    np.testing.assert_allclose(s["object_rot"][0, 1], 1.04 * C @ rot_z(0.3), atol=1e-6)
+    r = run(cli, "convert", "--from", "omomo", tmp_path / "v.npz", "--fold-object-scale", "--out", tmp_path / "o.npz")
     assert r.returncode == 0, r.stderr
     np.savez(tmp_path / "one.npz", **hoi_sequence(obj_scale=np.float32(1.0)))
     assert ue.convert_omomo_chois(tmp_path / "one.npz")["joints"].shape[0] == 1
@@ -443,7 +451,7 @@ def test_omomo_wrong_layout(cli, tmp_path, override, key, words):
 def test_omomo_mixed_objects(tmp_path):
     np.savez(tmp_path / "a.npz", **hoi_sequence())
     np.savez(tmp_path / "b.npz", **hoi_sequence(obj_name=None, obj_rot=None, obj_trans=None, obj_scale=None))
-    with pytest.raises(ue.InputError, match=r"b\.npz.*all sequences need one, or none"):
+    with pytest.raises(ue.InputError, match=r"b\.npz.*lacks an object, unlike .*a\.npz: all sequences of a set"):
         ue.convert_omomo_chois(tmp_path)
     s = ue.convert_omomo_chois(tmp_path / "b.npz")
     assert "object_rot" not in s and "root_orient" in s
@@ -463,3 +471,389 @@ def test_convert_refuses_options_and_adapters(cli, tmp_path):
     assert_refused(cli, tmp_path / "o.npz", "--from", "t2m-gpt", tmp_path, "--split", "val", words=("--split",))
     assert_refused(cli, tmp_path / "o.npz", "--from", "t2m-gpt", tmp_path, tmp_path, words=("one input",))
     assert_refused(cli, tmp_path / "o.npz", "--from", "mld", tmp_path, "--ik", words=("--ik",))
+
+
+# ================================================================== real outputs, as each system writes them
+# Each fixture below is written the way that system's own saving code writes it (file and function
+# named in the matching baselines/*.hpp); the arrays are random, the layout is theirs.
+
+SMPL_PARENTS = [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19]
+
+
+def test_no_pickle_loading_with_code_left():
+    """No file of the project loads pickles with numpy's code-running switch."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True, check=True).stdout.split()
+    needle = "allow_pickle" + "=True"
+    hits = [f for f in files if os.path.isfile(os.path.join(root, f)) and
+            needle in open(os.path.join(root, f), "rb").read().decode("utf-8", "replace")]
+    assert hits == []
+
+
+class _CreatesFile:
+    def __init__(self, path):
+        self.path = path
+
+    def __reduce__(self):  # unpickling this would create the file
+        return (open, (self.path, "w"))
+
+
+def test_mdm_crafted_pickle_runs_no_code(cli, tmp_path):
+    target = tmp_path / "created_by_unpickling"
+    d = write_mdm(tmp_path / "results.npy")
+    d["text"] = _CreatesFile(str(target))
+    np.save(tmp_path / "results.npy", d)
+    with pytest.raises(ue.InputError, match=r"results\.npy.*refused to unpickle the global (io|builtins)\.open") as e:
+        ue.convert_mdm(tmp_path / "results.npy")
+    assert not target.exists(), str(e.value)
+    # the same through OMOMO's path (a joblib-style pickle of a dict)
+    import pickle
+    with open(tmp_path / "seq.p", "wb") as f:
+        pickle.dump({"trans": _CreatesFile(str(target))}, f, protocol=4)
+    with pytest.raises(ue.InputError, match=r"seq\.p.*refused to unpickle the global (io|builtins)\.open"):
+        ue.convert_omomo_chois(tmp_path / "seq.p")
+    assert not target.exists()
+
+
+def test_torch_save_and_other_files_say_what_they_are(tmp_path):
+    torch = pytest.importorskip("torch")  # Debian's python3-torch; the checks need a real torch.save file
+    torch.save({"motion": torch.zeros(2, 22, 3, 4)}, tmp_path / "results.npy")
+    with pytest.raises(ue.InputError, match=r"results\.npy.*torch\.save archive.*np\.savez"):
+        ue.convert_mdm(tmp_path / "results.npy")
+    torch.save({"motion": torch.zeros(2)}, tmp_path / "old.npy", _use_new_zipfile_serialization=False)
+    with pytest.raises(ue.InputError, match=r"old\.npy.*legacy torch\.save file.*np\.savez"):
+        ue.convert_mdm(tmp_path / "old.npy")
+    (tmp_path / "notes.npy").write_text("hello")
+    with pytest.raises(ue.InputError, match=r"notes\.npy.*not a \.npy, \.npz, pickle or joblib file"):
+        ue.convert_mdm(tmp_path / "notes.npy")
+
+
+def test_transposed_joints_get_a_hint(tmp_path):
+    # a transposed (N, 22, 3, T) array: the shape error says how to transpose
+    np.savez(tmp_path / "t.npz", joints=np.zeros((2, 22, 3, 9), np.float32), lengths=np.array([9, 9]), fps=20.0)
+    with pytest.raises(ue.InputError, match=r"t\.npz.*'joints'.*\(2, 22, 3, 9\).*transpose\(0, 3, 1, 2\)"):
+        ue.load_motion_set(tmp_path / "t.npz")
+
+
+# ------------------------------------------------------------------ MDM (sample/generate.py)
+def mdm_generate(path, texts, num_samples, reps, t, rng, wrap=False):
+    """generate.py: all_text += per repetition; np.save(results.npy, dict) (wrap: np.savez as vis_utils reads)."""
+    n = num_samples * reps
+    d = {"motion": rand_joints(rng, n, 22, 3, t), "text": texts, "lengths": rng.integers(1, t + 1, size=n),
+         "num_samples": num_samples, "num_repetitions": reps}
+    if wrap:
+        np.savez(path, d)
+    else:
+        np.save(path, d)
+    return d
+
+
+def test_mdm_dip_dynamic_text_lists(tmp_path):
+    rng = np.random.default_rng(20)
+    prompts = ["a person walks", "then sits down", "and waves"]
+    # DiP: model_kwargs['y']['text'] = [texts] * num_samples, all_text += it per repetition
+    d = mdm_generate(tmp_path / "results.npy", [prompts] * 4, 2, 2, 9, rng)
+    s = ue.convert_mdm(tmp_path / "results.npy")
+    assert s["texts"].shape == (4, 3) and s["texts"].tolist() == [prompts] * 4
+    np.testing.assert_array_equal(s["joints"], d["motion"].transpose(0, 3, 1, 2))
+    np.testing.assert_array_equal(s["group"], [0, 1, 0, 1])
+
+
+def test_mdm_unconstrained_placeholder_is_no_caption(tmp_path):
+    rng = np.random.default_rng(21)
+    mdm_generate(tmp_path / "results.npy", ["unconstrained"] * 6, 3, 2, 7, rng)
+    s = ue.convert_mdm(tmp_path / "results.npy")
+    assert "texts" not in s and s["joints"].shape == (6, 7, 22, 3)
+    # a real prompt among them keeps every caption
+    mdm_generate(tmp_path / "r2.npy", ["unconstrained", "a person jumps"] * 3, 2, 3, 7, rng)
+    assert ue.convert_mdm(tmp_path / "r2.npy")["texts"].tolist()[:2] == ["unconstrained", "a person jumps"]
+
+
+def test_mdm_wrapped_npz_of_the_visualisation_helpers(tmp_path):
+    rng = np.random.default_rng(22)
+    d = mdm_generate(tmp_path / "results.npz", ["kick", "spin"] * 3, 2, 3, 8, rng, wrap=True)
+    s = ue.convert_mdm(tmp_path / "results.npz")
+    np.testing.assert_array_equal(s["joints"], d["motion"].transpose(0, 3, 1, 2))
+    np.testing.assert_array_equal(s["lengths"], d["lengths"])
+    assert list(s["texts"]) == d["text"] and s["fps"] == 20.0
+    np.testing.assert_array_equal(s["group"], [0, 1, 0, 1, 0, 1])
+
+
+# ------------------------------------------------------------------ MoMask (gen_t2m.py)
+def momask_gen_t2m(out, lengths, repeat_times, rng):
+    """gen_t2m.py: for r: for k: np.save(joints/<k>/sample{k}_repeat{r}_len{L}.npy), and the _ik twin."""
+    arrays = {}
+    for r in range(repeat_times):
+        for k, L in enumerate(lengths):
+            joint_path = out / "joints" / str(k)
+            anim_path = out / "animations" / str(k)
+            joint_path.mkdir(parents=True, exist_ok=True)
+            anim_path.mkdir(parents=True, exist_ok=True)
+            joint, ik_joint = rand_joints(rng, L, 22, 3), rand_joints(rng, L, 22, 3)
+            (anim_path / f"sample{k}_repeat{r}_len{L}.mp4").write_bytes(b"")
+            np.save(joint_path / f"sample{k}_repeat{r}_len{L}.npy", joint)
+            np.save(joint_path / f"sample{k}_repeat{r}_len{L}_ik.npy", ik_joint)
+            arrays[(k, r)] = (joint, ik_joint)
+    return arrays
+
+
+def test_momask_gen_t2m_tree(cli, tmp_path):
+    rng = np.random.default_rng(23)
+    lengths = [48, 120, 64] + [40] * 9  # 12 samples: subfolder 10 and 11 sort before 2 by name
+    arrays = momask_gen_t2m(tmp_path / "gen", lengths, 3, rng)
+    prompts = ["a person walks forward#48", "a person jumps#NA", "waves both hands#64"] + [f"p{k}#40" for k in range(3, 12)]
+    (tmp_path / "prompts.txt").write_text("\n".join(prompts) + "\n")
+    for folder in (tmp_path / "gen" / "joints", tmp_path / "gen"):
+        s = ue.convert_momask(folder, prompts=tmp_path / "prompts.txt")
+        order = [(k, r) for k in range(12) for r in range(3)]
+        np.testing.assert_array_equal(s["group"], [k for k, _ in order])
+        np.testing.assert_array_equal(s["lengths"], [lengths[k] for k, _ in order])
+        for i, key in enumerate(order):
+            L = lengths[key[0]]
+            np.testing.assert_allclose(s["joints"][i, :L], arrays[key][0], atol=1e-6)
+        assert s["texts"][3][0] == "a person jumps"  # '#NA' is gen_t2m.py's length field, not the caption
+        assert s["texts"][0][0] == "a person walks forward" and s["fps"] == 20.0
+    ik = ue.convert_momask(tmp_path / "gen" / "joints", ik=True)
+    np.testing.assert_allclose(ik["joints"][4, :120], arrays[(1, 1)][1], atol=1e-6)
+    out = tmp_path / "m.npz"
+    r = run(cli, "convert", "--from", "momask", tmp_path / "gen" / "joints", "--captions", tmp_path / "prompts.txt",
+            "--out", out)
+    assert r.returncode == 0, r.stderr
+    np.testing.assert_array_equal(ue.load_motion_set(out)["group"], s["group"])
+    # a file in the wrong subfolder is refused
+    os.rename(tmp_path / "gen" / "joints" / "2" / "sample2_repeat0_len64.npy",
+              tmp_path / "gen" / "joints" / "1" / "sample2_repeat0_len64.npy")
+    with pytest.raises(ue.InputError, match=r"sample2_repeat0_len64\.npy.*subfolder 1"):
+        ue.convert_momask(tmp_path / "gen" / "joints")
+
+
+# ------------------------------------------------------------------ MLD (demo.py)
+def test_mld_example_prompts(tmp_path):
+    rng = np.random.default_rng(24)
+    texts, lengths = ["a man kicks", "a person is skipping rope", "walks backward"], [50, 100, 100]
+    out = {}
+    for i in range(3):  # demo.py with --example: f"{task}_{length[i]}_batch{id}_{i}.npy" and its .txt
+        npypath = tmp_path / f"Example_{lengths[i]}_batch0_{i}.npy"
+        (tmp_path / f"Example_{lengths[i]}_batch0_{i}.txt").write_text(texts[i])
+        out[i] = rand_joints(rng, lengths[i], 22, 3)
+        np.save(npypath, out[i])
+    s = ue.convert_mld(tmp_path)
+    np.testing.assert_array_equal(s["lengths"], lengths)  # MLD's index, although "Example_100" < "Example_50"
+    assert s["texts"].tolist() == [[t] for t in texts] and "group" not in s
+    for i in range(3):
+        np.testing.assert_allclose(s["joints"][i, :lengths[i]], out[i], atol=1e-6)
+
+
+def test_mld_allinone(cli, tmp_path):
+    rng = np.random.default_rng(25)
+    texts, N, R, T = ["jump", "run", "sit"], 3, 4, 60
+    reps = [rand_joints(rng, N, T, 22, 3) for _ in range(R)]
+    for rep in range(R):  # the per-sample files: each repetition overwrites them
+        for i in range(N):
+            np.save(tmp_path / f"Example_{T}_batch0_{i}.npy", reps[rep][i])
+            (tmp_path / f"Example_{T}_batch0_{i}.txt").write_text(texts[i])
+    # --allinone: torch.cat of [r[n][None] for r in rep_lst] per n -> (N, R, T, 22, 3)
+    combined = np.stack([np.stack([reps[r][n] for r in range(R)]) for n in range(N)])
+    np.save(tmp_path / f"Example_{T}_all.npy", combined)
+    with open(tmp_path / f"Example_{T}_all.txt", "w") as f:
+        for rep in range(R):
+            for text in texts:
+                f.write(text)
+                f.write("\n")
+    with pytest.warns(UserWarning, match="3 files skipped"):
+        s = ue.convert_mld(tmp_path)
+    assert s["joints"].shape == (N * R, T, 22, 3)
+    for n in range(N):
+        for r in range(R):
+            np.testing.assert_allclose(s["joints"][n * R + r], reps[r][n], atol=1e-6)
+    np.testing.assert_array_equal(s["group"], np.repeat(np.arange(N), R))
+    np.testing.assert_array_equal(s["lengths"], [T] * (N * R))
+    assert s["texts"].tolist() == [[t] for t in texts for _ in range(R)]
+    direct = ue.convert_mld(tmp_path / f"Example_{T}_all.npy")
+    np.testing.assert_array_equal(direct["joints"], s["joints"])
+    r = run(cli, "convert", "--from", "mld", tmp_path, "--out", tmp_path / "o.npz")
+    assert r.returncode == 0 and "3 files skipped" in r.stdout, r.stdout + r.stderr
+
+
+def test_mld_text_motion_task_skips_ground_truth(tmp_path):
+    rng = np.random.default_rng(26)
+    batches = [[(96, "walk"), (120, "jog")], [(40, "bow"), (100, "spin")]] * 6  # 12 batches: batch10 < batch2
+    gen, ref = {}, {}
+    for rep in range(2):
+        for bid, batch in enumerate(batches):
+            for i, (L, text) in enumerate(batch):
+                npypath = tmp_path / f"text_motion_{L}_batch{bid}_{i}_{rep}.npy"
+                gen[(bid, i, rep)] = rand_joints(rng, L, 22, 3)
+                ref[(bid, i)] = rand_joints(rng, L, 22, 3)
+                np.save(npypath, gen[(bid, i, rep)])
+                np.save(str(npypath).replace(".npy", "_ref.npy"), ref[(bid, i)])
+                (tmp_path / f"text_motion_{L}_batch{bid}_{i}_{rep}.txt").write_text(text)
+    with pytest.warns(UserWarning, match="48 files skipped .ground-truth _ref.npy"):
+        s = ue.convert_mld(tmp_path)
+    order = [(b, i, r) for b in range(12) for i in range(2) for r in range(2)]
+    assert s["joints"].shape[0] == len(order)
+    for row, key in enumerate(order):
+        L = batches[key[0]][key[1]][0]
+        assert s["lengths"][row] == L
+        np.testing.assert_allclose(s["joints"][row, :L], gen[key], atol=1e-6)
+        assert s["texts"][row][0] == batches[key[0]][key[1]][1]
+    np.testing.assert_array_equal(s["group"], np.repeat(np.arange(24), 2))
+
+
+def test_mld_random_sampling(tmp_path):
+    rng = np.random.default_rng(27)
+    arrays = [rand_joints(rng, 10, 22, 3) for _ in range(12)]
+    for i, a in enumerate(arrays):  # f"{text.split(' ')[0]}_{length}_{i}.npy" with text "random sampling"
+        np.save(tmp_path / f"random_10_{i}.npy", a)
+    s = ue.convert_mld(tmp_path)
+    for i, a in enumerate(arrays):  # random_10_10 after random_10_9
+        np.testing.assert_allclose(s["joints"][i], a, atol=1e-6)
+    assert "texts" not in s and "group" not in s
+
+
+# ------------------------------------------------------------------ T2M-GPT (utils/eval_trans.py)
+def test_t2m_gpt_whole_split_captions(cli, tmp_path):
+    rng = np.random.default_rng(28)
+    names = ["000021", "M000021", "012314"]
+    preds = {}
+    for n in names:  # np.save(name + '_pred.npy', pred_xyz) (1, T, 22, 3) and name + '_gt.npy'
+        preds[n] = rand_joints(rng, 1, int(rng.integers(20, 40)), 22, 3)
+        np.save(tmp_path / f"{n}_pred.npy", preds[n])
+        np.save(tmp_path / f"{n}_gt.npy", rand_joints(rng, 1, 30, 22, 3))
+    split = names + ["000003", "004000", "M004000"]
+    (tmp_path / "test_captions.tsv").write_text("".join(f"{n}\ta caption of {n}\n" for n in split))
+    with pytest.warns(UserWarning, match=r"3 caption lines .* name no motion"):
+        s = ue.convert_t2m_gpt(tmp_path, captions=tmp_path / "test_captions.tsv")
+    assert s["texts"].tolist() == [[f"a caption of {n}"] for n in sorted(names)]
+    for i, n in enumerate(sorted(names)):
+        T = preds[n].shape[1]
+        assert s["lengths"][i] == T
+        np.testing.assert_allclose(s["joints"][i, :T], preds[n][0], atol=1e-6)
+    r = run(cli, "convert", "--from", "t2m-gpt", tmp_path, "--captions", tmp_path / "test_captions.tsv",
+            "--out", tmp_path / "o.npz")
+    assert r.returncode == 0 and "3 caption lines" in r.stdout, r.stdout + r.stderr
+    (tmp_path / "partial.tsv").write_text("000021\tx\n000003\ty\n")
+    with pytest.raises(ue.InputError, match=r"partial\.tsv: key '012314': no caption"):
+        ue.convert_t2m_gpt(tmp_path, captions=tmp_path / "partial.tsv")
+
+
+# ------------------------------------------------------------------ OMOMO / CHOIS
+def aa_to_matrix(aa):
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_rotvec(np.asarray(aa, np.float64).reshape(-1, 3)).as_matrix()
+
+
+def omomo_fk(d):
+    """OMOMO's process_window_data + quat_fk_torch, in numpy: pelvis at trans - trans2joint, joint j at
+    parent + G_parent rest_offsets[j]; the first 22 of the 24 joints."""
+    T = d["trans"].shape[0]
+    rots = np.concatenate([d["root_orient"][:, None], d["pose_body"].reshape(T, 21, 3)], axis=1)
+    out = np.zeros((T, 22, 3))
+    for t in range(T):
+        R = aa_to_matrix(rots[t])
+        G = [R[0]]
+        out[t, 0] = d["trans"][t].astype(np.float64) - d["trans2joint"]
+        for j in range(1, 22):
+            p = SMPL_PARENTS[j]
+            out[t, j] = out[t, p] + G[p] @ d["rest_offsets"][j]
+            G.append(G[p] @ R[j])
+    return out
+
+
+def omomo_sequence(rng, seq_name, T, limb=1.0, two_parts=False):
+    """One entry of {train,test}_diffusion_manip_seq_joints24.p (keys their loader reads; no obj_name)."""
+    rest = np.asarray(ue.SMPL_NEUTRAL_REST_JOINTS, np.float64).reshape(22, 3)
+    offsets = np.zeros((24, 3))
+    for j in range(1, 22):
+        offsets[j] = (rest[j] - rest[SMPL_PARENTS[j]]) * limb
+    offsets[22:] = [0.1, 0, 0]
+    d = dict(seq_name=seq_name, betas=rng.normal(0, 1, (1, 16)), gender="female",
+             trans=rng.normal(0, 0.5, (T, 3)), root_orient=rng.normal(0, 0.5, (T, 3)),
+             pose_body=rng.normal(0, 0.2, (T, 63)), rest_offsets=offsets, trans2joint=-rest[0] + [0.01, -0.02, 0.03],
+             obj_trans=rng.normal(0, 1, (T, 3, 1)), obj_rot=aa_to_matrix(rng.normal(0, 1, (T, 3))),
+             obj_scale=np.full(T, 0.9), obj_com_pos=rng.normal(0, 1, (T, 3)))
+    if two_parts:
+        d.update(obj_bottom_trans=rng.normal(0, 1, (T, 3, 1)), obj_bottom_rot=aa_to_matrix(rng.normal(0, 1, (T, 3))),
+                 obj_bottom_scale=np.full(T, 0.8))
+    return d
+
+
+def test_omomo_joblib_dataset_file(cli, tmp_path):
+    joblib = pytest.importorskip("joblib")  # Debian's python3-joblib (scripts/setup.sh): writes as OMOMO does
+    rng = np.random.default_rng(29)
+    data = {0: omomo_sequence(rng, "sub16_clothesstand_000", 12, limb=1.08),
+            1: omomo_sequence(rng, "sub17_mop_012", 9, two_parts=True),
+            2: omomo_sequence(rng, "sub3_largebox_003", 10, limb=0.95)}
+    joblib.dump(data, tmp_path / "test_diffusion_manip_seq_joints24.p")
+    s = ue.convert_omomo_chois(tmp_path / "test_diffusion_manip_seq_joints24.p")
+    assert s["fps"] == 30.0
+    np.testing.assert_array_equal(s["lengths"], [12, 9, 10])
+    assert s["object_name"].tolist() == ["clothesstand", "mop", "largebox"]  # seq_name.split("_")[1]
+    for i, d in data.items():
+        T = d["trans"].shape[0]
+        np.testing.assert_allclose(s["joints"][i, :T], omomo_fk(d) @ C.T, atol=1e-6)
+        np.testing.assert_allclose(s["object_trans"][i, :T], d["obj_trans"][:, :, 0] @ C.T, atol=1e-6)
+        np.testing.assert_allclose(s["object_rot"][i, :T], C @ d["obj_rot"], atol=1e-6)
+    # the subject's own skeleton matters: the neutral one is centimetres off for 8% longer limbs
+    neutral = ue.smpl_joints_from_axis_angle(data[0]["root_orient"].astype(np.float32),
+                                             data[0]["pose_body"].astype(np.float32), data[0]["trans"].astype(np.float32))
+    assert np.abs(neutral @ C.T - s["joints"][0, :12]).max() > 0.02
+    np.testing.assert_allclose(s["object_scale"], [0.9, 0.9, 0.9], atol=1e-6)
+    # the mop's bottom part is carried; the one-part objects get "" and the identity
+    assert s["object_bottom_name"].tolist() == ["", "mop_bottom", ""]
+    np.testing.assert_allclose(s["object_bottom_trans"][1, :9], data[1]["obj_bottom_trans"][:, :, 0] @ C.T, atol=1e-6)
+    np.testing.assert_allclose(s["object_bottom_rot"][1, :9], C @ data[1]["obj_bottom_rot"], atol=1e-6)
+    np.testing.assert_array_equal(s["object_bottom_rot"][0, 3], np.eye(3))
+    np.testing.assert_allclose(s["object_bottom_scale"], [1.0, 0.8, 1.0], atol=1e-6)
+    ue.save_motion_set(tmp_path / "omomo.npz", **s)
+    back = ue.load_motion_set(tmp_path / "omomo.npz")
+    assert back["object_bottom_name"].tolist() == ["", "mop_bottom", ""]
+    # OMOMO's own annotations: omomo_text_anno_json_data/<seq_name>.json = {seq_name: text}
+    anno = tmp_path / "omomo_text_anno_json_data"
+    anno.mkdir()
+    for d in data.values():
+        (anno / f"{d['seq_name']}.json").write_text(json.dumps({d["seq_name"]: f"move the {d['seq_name'].split('_', 1)[1]}"}))
+    s = ue.convert_omomo_chois(tmp_path / "test_diffusion_manip_seq_joints24.p", captions=anno)
+    assert s["texts"].tolist() == [["move the clothesstand_000"], ["move the mop_012"], ["move the largebox_003"]]
+    # the CLI prints the Python command for the pickle
+    assert_refused(cli, tmp_path / "o.npz", "--from", "omomo", tmp_path / "test_diffusion_manip_seq_joints24.p",
+                   words=("joblib", "convert_omomo_chois"))
+
+
+def test_omomo_sequence_dict_without_obj_name(tmp_path):
+    rng = np.random.default_rng(30)
+    d = omomo_sequence(rng, "sub2_vacuum_001", 7, two_parts=True)
+    np.save(tmp_path / "sub2_vacuum_001.npy", d)
+    s = ue.convert_omomo_chois(tmp_path / "sub2_vacuum_001.npy")
+    assert s["object_name"].tolist() == ["vacuum"] and s["object_bottom_name"].tolist() == ["vacuum_bottom"]
+    np.testing.assert_allclose(s["joints"][0], omomo_fk(d) @ C.T, atol=1e-6)
+
+
+def test_chois_results_and_captions(cli, tmp_path):
+    rng = np.random.default_rng(31)
+    res = tmp_path / "res_npz_files"
+    texts = tmp_path / "single_window_cmp_settings" / "text_json_files"
+    res.mkdir()
+    texts.mkdir(parents=True)
+    jpos = {}
+    for seq, T in (("sub16_clothesstand_000", 20), ("sub17_largetable_010", 15)):
+        obj = seq.split("_")[1]
+        jpos[seq] = rng.normal(0, 0.5, (T, 24, 3)).astype(np.float32)
+        # trainer_chois.py: json.dump({'text': ...}, <seq>_<obj>_sidx_<s>_eidx_<e>_sample_cnt_0.json)
+        with open(texts / f"{seq}_{obj}_sidx_0_eidx_{T - 1}_sample_cnt_0.json", "w") as f:
+            json.dump({"text": f"lift the {obj}"}, f)
+        np.savez(res / f"{seq}.npz", seq_name=seq, global_jpos=jpos[seq])  # T X 24 X 3
+    s = ue.convert_omomo_chois(res, captions=texts)
+    np.testing.assert_array_equal(s["lengths"], [20, 15])
+    assert s["fps"] == 30.0 and "object_name" not in s and "root_orient" not in s
+    for i, seq in enumerate(sorted(jpos)):
+        T = jpos[seq].shape[0]
+        np.testing.assert_allclose(s["joints"][i, :T], jpos[seq][:, :22].astype(np.float64) @ C.T, atol=1e-6)
+    assert s["texts"].tolist() == [["lift the clothesstand"], ["lift the largetable"]]
+    out = tmp_path / "chois.npz"
+    r = run(cli, "convert", "--from", "chois", res, "--captions", texts, "--out", out)
+    assert r.returncode == 0, r.stderr
+    np.testing.assert_array_equal(ue.load_motion_set(out)["joints"], s["joints"])
+    os.remove(texts / "sub17_largetable_010_largetable_sidx_0_eidx_14_sample_cnt_0.json")
+    assert_refused(cli, out.with_name("x.npz"), "--from", "chois", res, "--captions", texts,
+                   words=("sub17_largetable_010", "no caption file"))
