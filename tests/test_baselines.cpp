@@ -285,10 +285,13 @@ TEST_CASE("OMOMO/CHOIS: z-up to y-up, SMPL joints, object pose", "[baselines]") 
   for (int k = 0; k < 9; ++k) CHECK(orr[18 + k] == Approx(want[k]).margin(1e-6));
   CHECK(s.extras.at("object_name").to_strings()[0] == "chair");
 
-  SECTION("scale != 1 is refused unless folded") {
+  SECTION("a constant scale is object_scale; one varying in time is refused unless folded") {
     scale = 2.0f;
     seq.arrays["obj_scale"] = NpyArray::from_float32({}, &scale);
-    expect_input_error([&] { baselines::convert_omomo_chois({seq}); }, {"seq.npz", "'obj_scale'"});
+    CHECK(baselines::convert_omomo_chois({seq}).extras.at("object_scale").to_float32()[0] == 2.0f);
+    const float varying[3] = {1.0f, 2.0f, 2.0f};
+    seq.arrays["obj_scale"] = NpyArray::from_float32({t}, varying);
+    expect_input_error([&] { baselines::convert_omomo_chois({seq}); }, {"seq.npz", "'obj_scale'", "frame 1"});
     baselines::HoiOptions o;
     o.fold_scale = true;
     MotionSet folded = baselines::convert_omomo_chois({seq}, o);
