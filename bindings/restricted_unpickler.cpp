@@ -135,7 +135,7 @@ def _read_npy(f, key):
         shape, fortran, dtype = npformat.read_array_header_1_0(f)
     else:
         shape, fortran, dtype = npformat.read_array_header_2_0(f)
-    if dtype.hasobject:  # np.save(allow_pickle=True): the object array is pickled after the header
+    if dtype.hasobject:  # np.save of an object array (a dict): pickled after the header
         return RestrictedUnpickler(f).load()
     f.seek(0)
     return npformat.read_array(f, allow_pickle=False)

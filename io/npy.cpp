@@ -210,7 +210,9 @@ void parse_descr(const std::string& descr, NpyArray& out, const std::string& fil
   std::string type = descr.substr(1);
   if (order == '>') reject("is big-endian; save little-endian data (e.g. arr.astype('<f4'))");
   if (order != '<' && order != '=' && order != '|') reject("is not a numpy dtype");
-  if (type == "O") reject("is an object array (ragged lists or None?); use a fixed dtype");
+  if (type == "O")
+    reject("is an object array, i.e. a pickle (np.save of a dict or ragged lists?); use a fixed dtype, or convert "
+           "a system's pickled results from Python (unihm_eval.convert_mdm, convert_omomo_chois)");
   if (type == "b1") {
     out.dtype = DType::boolean;
     return;
@@ -400,7 +402,10 @@ NpyArray NpyArray::from_strings(std::vector<std::int64_t> shape, const std::vect
 NpyArray parse_npy(const std::uint8_t* bytes, std::size_t size, const std::string& file,
                    const std::string& key) {
   if (size < kMagicLen + 2 || std::memcmp(bytes, kMagic, kMagicLen) != 0)
-    throw InputError(file, key, "not a .npy array (bad magic bytes)");
+    throw InputError(file, key, key.size() >= 8 && key.compare(key.size() - 8, 8, "data.pkl") == 0
+                                    ? "a torch.save archive, not an .npz: load it with torch.load and save numpy "
+                                      "arrays with np.savez"
+                                    : "not a .npy array (bad magic bytes)");
   int major = bytes[6], minor = bytes[7];
   if ((major != 1 && major != 2 && major != 3) || minor != 0)
     throw InputError(file, key, fmt::format("unsupported .npy format version {}.{}", major, minor));

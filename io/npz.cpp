@@ -5,7 +5,9 @@
 #include <zip.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 
 #include "io/input_error.hpp"
@@ -33,7 +35,13 @@ ZipPtr open_for_reading(const std::string& path) {
   int code = 0;
   zip_t* z = zip_open(path.c_str(), ZIP_RDONLY | ZIP_CHECKCONS, &code);
   if (z == nullptr) {
-    std::string why = code == ZIP_ER_NOZIP    ? "not a zip archive (not an .npz, or truncated)"
+    char head[6] = {};
+    std::ifstream(path, std::ios::binary).read(head, 6);
+    const bool npy = std::memcmp(head, "\x93NUMPY", 6) == 0;  // np.save, e.g. of a results dict
+    std::string why = code == ZIP_ER_NOZIP && npy
+                          ? "a .npy file, not an .npz motion set; convert a system's results with `unihm-eval "
+                            "convert` (MDM's pickled dict: unihm_eval.convert_mdm) or np.savez(joints=, lengths=, fps=)"
+                      : code == ZIP_ER_NOZIP  ? "not a zip archive (not an .npz, or truncated)"
                       : code == ZIP_ER_INCONS ? "inconsistent zip archive (truncated or corrupt)"
                                               : zip_error_text(code);
     throw InputError(path, "", fmt::format("cannot open .npz: {}", why));

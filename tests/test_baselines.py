@@ -528,6 +528,22 @@ def test_torch_save_and_other_files_say_what_they_are(tmp_path):
         ue.convert_mdm(tmp_path / "notes.npy")
 
 
+def test_pickles_and_torch_files_given_as_motion_sets_say_what_they_are(cli, tmp_path):
+    write_mdm(tmp_path / "results.npy")
+    with pytest.raises(ue.InputError, match=r"results\.npy.*a \.npy file, not an \.npz motion set.*convert_mdm"):
+        ue.load_motion_set(tmp_path / "results.npy")
+    np.savez(tmp_path / "gt.npz", joints=np.zeros((1, 5, 22, 3), np.float32), lengths=np.array([5]), fps=20.0)
+    r = run(cli, "score", "--gt", tmp_path / "gt.npz", "--gen", tmp_path / "results.npy")
+    assert r.returncode == 2 and "not an .npz motion set" in r.stderr, r.stderr
+    (tmp_path / "t2m").mkdir()
+    np.save(tmp_path / "t2m" / "a_pred.npy", {"motion": np.zeros(3)})  # a dict where joints belong
+    assert_refused(cli, tmp_path / "o.npz", "--from", "t2m-gpt", tmp_path / "t2m", words=("a_pred.npy", "a pickle"))
+    torch = pytest.importorskip("torch")
+    torch.save({"joints": torch.zeros(1, 5, 22, 3)}, tmp_path / "gen.npz")
+    with pytest.raises(ue.InputError, match=r"gen\.npz.*torch\.save archive.*np\.savez"):
+        ue.load_motion_set(tmp_path / "gen.npz")
+
+
 def test_transposed_joints_get_a_hint(tmp_path):
     # a transposed (N, 22, 3, T) array: the shape error says how to transpose
     np.savez(tmp_path / "t.npz", joints=np.zeros((2, 22, 3, 9), np.float32), lengths=np.array([9, 9]), fps=20.0)
