@@ -19,28 +19,72 @@ namespace unihm::baselines {
 
 std::string HumanML3DConversion::summary() const {
   return fmt::format(
-      "{} items from {} ids: {} ids dropped for their length, {} without a whole-motion caption; {} segment "
+      "{}{} items from {} ids: {} ids dropped for their length, {} without a whole-motion caption; {} segment "
       "items kept, {} segments dropped for their length",
-      set.num_motions, ids, dropped_length, dropped_no_caption, segment_items, dropped_segments);
+      dataset == "kit" ? "KIT-ML: " : "", set.num_motions, ids, dropped_length, dropped_no_caption, segment_items,
+      dropped_segments);
 }
 
-HumanML3DConversion convert_humanml3d(const std::string& root, const HumanML3DOptions& o) {
+namespace {
+
+struct DatasetLayout {
+  std::string name;  // "humanml3d" or "kit"
+  int joints, dim;
+  double fps;
+  std::int64_t min_frames;
+};
+
+DatasetLayout layout_of(const std::string& name) {
+  if (name == "kit") return {"kit", kKitJoints, 251, 12.5, 24};
+  return {"humanml3d", kNumJoints, 263, 20.0, 40};
+}
+
+// The dataset of the folder: as named, or (auto) from the joints per frame of `first_joints`; a file
+// of the other dataset than the one named is an error that names the fix.
+DatasetLayout choose_layout(const std::string& requested, const std::string& first_joints) {
+  if (requested != "auto" && requested != "humanml3d" && requested != "kit")
+    throw InputError(first_joints, "", fmt::format("unknown dataset '{}' (auto, humanml3d, kit)", requested));
+  const NpyArray head = load_npy(first_joints);
+  const std::int64_t j = head.shape.size() == 3 ? head.shape[1] : -1;
+  if (requested == "auto") return layout_of(j == kKitJoints ? "kit" : "humanml3d");
+  if (requested == "humanml3d" && j == kKitJoints)
+    throw InputError(first_joints, "<npy>",
+                     "21 joints per frame: this is a KIT-ML folder, not HumanML3D; convert it with --dataset kit "
+                     "(or leave --dataset out) and score it with --dataset kit");
+  if (requested == "kit" && j == kNumJoints)
+    throw InputError(first_joints, "<npy>",
+                     "22 joints per frame: this is a HumanML3D folder, not KIT-ML; convert it with "
+                     "--dataset humanml3d (or leave --dataset out)");
+  return layout_of(requested);
+}
+
+}  // namespace
+
+HumanML3DConversion convert_humanml3d(const std::string& root, const HumanML3DOptions& options) {
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw InputError(root, "", "not a folder (or it does not exist)");
+  const std::string& split = options.split;
+  const bool split_is_path = split.find('/') != std::string::npos ||
+                             (split.size() > 4 && split.compare(split.size() - 4, 4, ".txt") == 0);
+  const std::string split_path = split_is_path ? split : (fs::path(root) / (split + ".txt")).string();
+  const std::vector<std::string> ids = read_text_lines(split_path);
+  if (ids.empty()) throw InputError(split_path, "", "the split file lists no ids");
+  const std::string first_joints = (fs::path(root) / "new_joints" / (ids[0] + ".npy")).string();
+  if (!fs::is_regular_file(first_joints, ec))
+    throw InputError(first_joints, "", fmt::format("missing file for id '{}' of {}", ids[0], split_path));
+  const DatasetLayout layout = choose_layout(options.dataset, first_joints);
+  HumanML3DOptions o = options;
+  if (o.min_frames < 0) o.min_frames = layout.min_frames;
   if (o.min_frames < 1 || o.max_frames <= o.min_frames)
     throw InputError(root, "", fmt::format("need 1 <= min_frames < max_frames, got {} and {}", o.min_frames,
                                            o.max_frames));
-  std::error_code ec;
-  if (!fs::is_directory(root, ec)) throw InputError(root, "", "not a folder (or it does not exist)");
-  const bool split_is_path = o.split.find('/') != std::string::npos ||
-                             (o.split.size() > 4 && o.split.compare(o.split.size() - 4, 4, ".txt") == 0);
-  const std::string split_path = split_is_path ? o.split : (fs::path(root) / (o.split + ".txt")).string();
-  const std::vector<std::string> ids = read_text_lines(split_path);
-  if (ids.empty()) throw InputError(split_path, "", "the split file lists no ids");
 
   HumanML3DConversion out;
+  out.dataset = layout.name;
   out.ids = static_cast<std::int64_t>(ids.size());
   std::vector<JointSequence> items;
-  std::vector<std::vector<float>> features;  // per item, (T, 263)
-  const int dim = 263;
+  std::vector<std::vector<float>> features;  // per item, (T, D)
+  const int dim = layout.dim, J = layout.joints;
   for (const auto& id : ids) {
     const std::string jpath = (fs::path(root) / "new_joints" / (id + ".npy")).string();
     const std::string vpath = (fs::path(root) / "new_joint_vecs" / (id + ".npy")).string();
@@ -49,12 +93,16 @@ HumanML3DConversion convert_humanml3d(const std::string& root, const HumanML3DOp
       if (!fs::is_regular_file(p, ec))
         throw InputError(p, "", fmt::format("missing file for id '{}' of {}", id, split_path));
     std::int64_t frames = 0;
-    std::vector<float> joints = load_joint_npy(jpath, false, frames);
+    std::vector<float> joints = load_joint_npy(jpath, false, frames, J);
     NpyArray vec = load_npy(vpath);
     if (!vec.is_floating() || vec.shape.size() != 2 || vec.shape[1] != dim)
       throw InputError(vpath, "<npy>",
-                       fmt::format("expected float (T, 263) HumanML3D features, got {} with {} dims", vec.dtype_name(),
-                                   vec.shape.size()));
+                       fmt::format("expected float (T, {}) {} features, got {} of shape ({}){}", dim,
+                                   layout.name == "kit" ? "KIT-ML" : "HumanML3D", vec.dtype_name(),
+                                   fmt::join(vec.shape, ", "),
+                                   vec.shape.size() == 2 && vec.shape[1] == 251 ? ": KIT-ML's 251-d features (give --dataset kit)"
+                                   : vec.shape.size() == 2 && vec.shape[1] == 263 ? ": HumanML3D's 263-d features"
+                                                                                   : ""));
     if (vec.shape[0] != frames)
       throw InputError(vpath, "<npy>",
                        fmt::format("{} frames but {} has {} (HumanML3D's joints and vectors have the same T)",
@@ -95,7 +143,7 @@ HumanML3DConversion convert_humanml3d(const std::string& root, const HumanML3DOp
       JointSequence s;
       s.file = tpath;
       s.frames = len;
-      s.joints.assign(joints.begin() + b * kNumJoints * 3, joints.begin() + e * kNumJoints * 3);
+      s.joints.assign(joints.begin() + b * J * 3, joints.begin() + e * J * 3);
       s.texts = {lines[l]};
       segs.push_back(std::move(s));
       seg_feats.emplace_back(feats.begin() + b * dim, feats.begin() + e * dim);
@@ -127,7 +175,7 @@ HumanML3DConversion convert_humanml3d(const std::string& root, const HumanML3DOp
   for (std::size_t i = 0; i < items.size(); ++i)
     std::copy(features[i].begin(), features[i].end(), packed.begin() + static_cast<std::ptrdiff_t>(i * t_max * dim));
   const std::int64_t n = static_cast<std::int64_t>(items.size());
-  out.set = pack_joint_sequences(std::move(items), 20.0, root);
+  out.set = pack_joint_sequences(std::move(items), layout.fps, root, J);
   out.set.extras["features"] = NpyArray::from_float32({n, t_max, dim}, packed.data());
   validate_motion_set(out.set, root);
   return out;

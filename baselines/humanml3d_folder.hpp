@@ -15,6 +15,13 @@
 // split order, a motion's whole item first, then its segments in line order. Caption lines are kept
 // whole (stripped) as the set's texts, so the evaluator uses their tokens; texts (N, K) padded with ""
 // to the largest K. joints from new_joints, `features` (N, T, 263) from new_joint_vecs, fps 20.
+//
+// KIT-ML (docs/protocol.md 1.10; text-to-motion's utils/get_opt.py and data/dataset.py) has the same
+// layout with new_joints (T, 21, 3) at millimetre scale and new_joint_vecs (T, 251); it keeps
+// 24 <= T < 200, and its set is written with skeleton 'kit' and fps 12.5. The segment slices use
+// int(from * 20) there too, as the reference's dataset code does for both datasets. `dataset` "auto"
+// reads it from the first id's joints (21 per frame: KIT-ML); naming the other one is an error that
+// says so.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -25,7 +32,8 @@ namespace unihm::baselines {
 
 struct HumanML3DOptions {
   std::string split = "test";
-  std::int64_t min_frames = 40;   // kept when min_frames <= T < max_frames
+  std::string dataset = "auto";   // "auto", "humanml3d" or "kit"
+  std::int64_t min_frames = -1;   // kept when min_frames <= T < max_frames; -1: 40 (HumanML3D), 24 (KIT-ML)
   std::int64_t max_frames = 200;
   bool segments = true;
 };
@@ -37,6 +45,7 @@ struct HumanML3DConversion {
   std::int64_t dropped_no_caption = 0;   // ids kept by length without a whole-motion caption
   std::int64_t segment_items = 0;        // items made from from/to segments
   std::int64_t dropped_segments = 0;     // segments dropped for their length
+  std::string dataset;                   // "humanml3d" or "kit"
   std::string summary() const;           // one line saying all of the above
 };
 

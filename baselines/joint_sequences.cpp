@@ -30,31 +30,36 @@ std::string strip(const std::string& s) {
 }
 }  // namespace
 
-std::vector<float> load_joint_npy(const std::string& path, bool leading_one, std::int64_t& frames) {
+std::vector<float> load_joint_npy(const std::string& path, bool leading_one, std::int64_t& frames, int joint_count) {
   NpyArray a = load_npy(path);
-  const char* expected = leading_one ? "(1, T, 22, 3)" : "(T, 22, 3)";
+  const std::string expected = fmt::format(leading_one ? "(1, T, {}, 3)" : "(T, {}, 3)", joint_count);
   if (!a.is_floating())
     throw InputError(path, "<npy>", fmt::format("wrong dtype: expected float32 or float64 xyz joints {}, got {}",
                                                 expected, a.dtype_name()));
   std::vector<std::int64_t> s = a.shape;
   bool ok = false;
   if (leading_one) {
-    ok = s.size() == 4 && s[0] == 1 && s[2] == kNumJoints && s[3] == 3;
+    ok = s.size() == 4 && s[0] == 1 && s[2] == joint_count && s[3] == 3;
     if (ok) s.erase(s.begin());
   } else {
-    ok = s.size() == 3 && s[1] == kNumJoints && s[2] == 3;
+    ok = s.size() == 3 && s[1] == joint_count && s[2] == 3;
   }
-  if (!ok)
+  if (!ok) {
+    const bool kit = s.size() >= 3 && s[s.size() - 2] == kKitJoints && joint_count == kNumJoints;
     throw InputError(path, "<npy>",
-                     fmt::format("wrong shape: expected {} xyz joints, got {}", expected, shape_text(a.shape)));
+                     fmt::format("wrong shape: expected {} xyz joints, got {}{}", expected, shape_text(a.shape),
+                                 kit ? " (21 joints per frame: KIT-ML's skeleton; convert KIT-ML folders with "
+                                       "--from humanml3d and score them with --dataset kit)"
+                                     : ""));
+  }
   frames = s[0];
   if (frames < 1) throw InputError(path, "<npy>", "no frames (T = 0)");
   std::vector<float> joints = a.to_float32();
   for (std::size_t i = 0; i < joints.size(); ++i)
     if (!std::isfinite(joints[i]))
       throw InputError(path, "<npy>",
-                       fmt::format("non-finite value at frame {}, joint {}", i / (kNumJoints * 3),
-                                   (i / 3) % kNumJoints));
+                       fmt::format("non-finite value at frame {}, joint {}", i / (joint_count * 3),
+                                   (i / 3) % joint_count));
   return joints;
 }
 
@@ -143,10 +148,13 @@ void attach_captions(std::vector<JointSequence>& sequences, const std::vector<st
   }
 }
 
-MotionSet pack_joint_sequences(std::vector<JointSequence>&& sequences, double fps, const std::string& label) {
+MotionSet pack_joint_sequences(std::vector<JointSequence>&& sequences, double fps, const std::string& label,
+                               int joints) {
   if (sequences.empty()) throw InputError(label, "", "no motions to convert");
   MotionSet set;
   set.fps = fps;
+  set.num_joints = joints;
+  set.skeleton = joints == kKitJoints ? "kit" : "humanml3d";
   set.num_motions = static_cast<std::int64_t>(sequences.size());
   std::size_t k = 0;
   bool grouped = true;
@@ -155,7 +163,7 @@ MotionSet pack_joint_sequences(std::vector<JointSequence>&& sequences, double fp
     k = std::max(k, s.texts.size());
     grouped = grouped && s.group >= 0;
   }
-  const std::size_t frame_size = kNumJoints * 3;
+  const std::size_t frame_size = static_cast<std::size_t>(joints) * 3;
   set.joints.assign(static_cast<std::size_t>(set.num_motions * set.max_frames) * frame_size, 0.0f);
   for (std::int64_t i = 0; i < set.num_motions; ++i) {
     auto& s = sequences[static_cast<std::size_t>(i)];

@@ -20,7 +20,9 @@ struct JointSequence {
 
 // Reads `path` as float (T, 22, 3); with `leading_one`, the shape must be (1, T, 22, 3) (T2M-GPT).
 // T >= 1, every value finite. Errors are InputError(path, "<npy>", ...) stating the expected shape.
-std::vector<float> load_joint_npy(const std::string& path, bool leading_one, std::int64_t& frames);
+// `joints`: the joints per frame expected (22; KIT-ML's folders 21).
+std::vector<float> load_joint_npy(const std::string& path, bool leading_one, std::int64_t& frames,
+                                  int joints = kNumJoints);
 
 // The non-blank lines of a UTF-8 text file, surrounding whitespace stripped (a missing or unreadable
 // file is an InputError naming it).
@@ -49,6 +51,8 @@ void attach_captions(std::vector<JointSequence>& sequences, const std::vector<st
 // N = sequences.size(), T = the longest; joints past a motion's frames are 0; texts (N, K) padded
 // with "" to the largest K (no texts key when no sequence has one); group set when every sequence
 // has one (all >= 0). `label` names errors (e.g. the input folder).
-MotionSet pack_joint_sequences(std::vector<JointSequence>&& sequences, double fps, const std::string& label);
+// `joints` per frame: 22, or 21 for a KIT-ML set (skeleton 'kit').
+MotionSet pack_joint_sequences(std::vector<JointSequence>&& sequences, double fps, const std::string& label,
+                               int joints = kNumJoints);
 
 }  // namespace unihm::baselines

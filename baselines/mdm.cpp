@@ -16,9 +16,11 @@ MotionSet motion_set_from_mdm(const MdmResults& r, const std::string& label) {
   };
   if (!m.is_floating())
     throw InputError(label, "motion", fmt::format("wrong dtype: expected float32 or float64, got {}", m.dtype_name()));
-  if (m.shape.size() != 4 || m.shape[1] != kNumJoints || m.shape[2] != 3)
+  if (m.shape.size() != 4 || (m.shape[1] != kNumJoints && m.shape[1] != kKitJoints) || m.shape[2] != 3)
     throw InputError(label, "motion",
-                     fmt::format("wrong shape: expected (N, 22, 3, T) xyz joints, got {}", shape(m.shape)));
+                     fmt::format("wrong shape: expected (N, 22, 3, T) xyz joints (KIT-ML: (N, 21, 3, T)), got {}",
+                                 shape(m.shape)));
+  const std::int64_t J = m.shape[1];  // 21: a KIT-ML run (generate.py: fps 12.5 for --dataset kit)
   const std::int64_t n = m.shape[0], t = m.shape[3];
   if (n == 0) throw InputError(label, "motion", "no motions (N = 0)");
   if (t == 0) throw InputError(label, "motion", "no frames (T = 0)");
@@ -39,7 +41,9 @@ MotionSet motion_set_from_mdm(const MdmResults& r, const std::string& label) {
   MotionSet set;
   set.num_motions = n;
   set.max_frames = t;
-  set.fps = 20.0;
+  set.fps = J == kKitJoints ? 12.5 : 20.0;
+  set.num_joints = static_cast<int>(J);
+  set.skeleton = J == kKitJoints ? "kit" : "humanml3d";
   const std::vector<double> len = r.lengths.to_float64();
   for (std::int64_t i = 0; i < n; ++i) {
     const double l = len[static_cast<std::size_t>(i)];
@@ -50,9 +54,9 @@ MotionSet motion_set_from_mdm(const MdmResults& r, const std::string& label) {
   const std::vector<float> src = m.to_float32();
   set.joints.resize(src.size());
   for (std::int64_t i = 0; i < n; ++i)
-    for (std::int64_t j = 0; j < kNumJoints; ++j)
+    for (std::int64_t j = 0; j < J; ++j)
       for (std::int64_t c = 0; c < 3; ++c) {
-        const float* in = src.data() + ((i * kNumJoints + j) * 3 + c) * t;
+        const float* in = src.data() + ((i * J + j) * 3 + c) * t;
         for (std::int64_t f = 0; f < t; ++f) {
           const bool valid = f < set.lengths[static_cast<std::size_t>(i)];
           if (valid && !std::isfinite(in[f]))

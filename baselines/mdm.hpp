@@ -8,7 +8,9 @@
 // unpickles with numpy and fills MdmResults; this builds the set: joints (N, T, 22, 3) with
 // joints[i, t, j, c] = motion[i, j, c, t], lengths, texts (N,) from `text`, fps 20, and group = the
 // sample index when num_repetitions > 1 (the repetitions of one prompt, for `score --mm`). Frames past
-// a motion's length are kept as MDM wrote them (non-finite values there become 0).
+// a motion's length are kept as MDM wrote them (non-finite values there become 0). KIT-ML runs
+// (sample/generate.py with --dataset kit: n_joints 21, fps 12.5) store (N, 21, 3, T) in KIT-ML's
+// millimetre-scale units; they become a skeleton 'kit' set at 12.5 fps.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -19,7 +21,7 @@
 namespace unihm::baselines {
 
 struct MdmResults {
-  NpyArray motion;                  // (N, 22, 3, T)
+  NpyArray motion;                  // (N, 22, 3, T), KIT-ML (N, 21, 3, T)
   std::vector<std::string> text;    // N captions (empty vector: no texts)
   NpyArray lengths;                 // (N,)
   std::int64_t num_samples = 0;

@@ -216,11 +216,12 @@ void bind_baselines(py::module_& m) {
       "k (a trailing '#<length>' is removed). The array's frames must equal L of the name.");
   m.def(
       "convert_humanml3d",
-      [](const fs::path& root, const std::string& split, std::int64_t min_frames, std::int64_t max_frames,
-         bool segments) {
+      [](const fs::path& root, const std::string& split, std::optional<std::int64_t> min_frames,
+         std::int64_t max_frames, bool segments, const std::string& dataset) {
         baselines::HumanML3DOptions o;
         o.split = split;
-        o.min_frames = min_frames;
+        o.dataset = dataset;
+        o.min_frames = min_frames.value_or(-1);
         o.max_frames = max_frames;
         o.segments = segments;
         baselines::HumanML3DConversion c;
@@ -232,11 +233,14 @@ void bind_baselines(py::module_& m) {
           PyErr_WarnEx(PyExc_UserWarning, c.summary().c_str(), 1);
         return motion_set_to_dict(std::move(c.set));
       },
-      py::arg("root"), py::arg("split") = "test", py::arg("min_frames") = 40, py::arg("max_frames") = 200,
-      py::arg("segments") = true,
+      py::arg("root"), py::arg("split") = "test", py::arg("min_frames") = py::none(), py::arg("max_frames") = 200,
+      py::arg("segments") = true, py::arg("dataset") = "auto",
       "HumanML3D root (new_joints/, new_joint_vecs/, texts/, <split>.txt) -> ground-truth motion-set dict: "
       "motions with min_frames <= T < max_frames, from/to caption segments as their own items (segments), "
-      "caption lines kept whole as texts (N, K), features (N, T, 263). Warns with the counts dropped.");
+      "caption lines kept whole as texts (N, K), features (N, T, 263). Warns with the counts dropped. "
+      "KIT-ML roots (new_joints (T, 21, 3), new_joint_vecs (T, 251)) too: dataset 'auto' reads which from the "
+      "joints ('humanml3d' / 'kit' insist); KIT-ML sets get skeleton 'kit', fps 12.5, features (N, T, 251), "
+      "min_frames default 24 (HumanML3D 40).");
   m.def(
       "convert_mld",
       [](const fs::path& folder, const std::optional<fs::path>& captions) {

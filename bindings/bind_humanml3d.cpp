@@ -37,6 +37,30 @@ void bind_humanml3d(py::module_& m) {
       "Size of the HumanML3D feature vector for `joints` joints: 12 J - 1 (263 for 22, 251 for KIT's 21).");
 
   m.def(
+      "humanml3d_skeleton",
+      [](const std::string& name) {
+        const HumanML3DSkeleton& sk = skeleton_named(name);
+        py::dict d;
+        d["joints"] = sk.joints;
+        d["names"] = sk.names;
+        d["parents"] = sk.parents();
+        d["chains"] = sk.chains;
+        d["raw_offsets"] = sk.raw_offsets;
+        d["face_joints"] = sk.face_joints;
+        d["left_foot"] = sk.left_foot;
+        d["right_foot"] = sk.right_foot;
+        d["leg_joints"] = sk.leg_joints;
+        d["feet_threshold"] = sk.feet_threshold;
+        d["fps"] = sk.fps;
+        return d;
+      },
+      py::arg("name") = "t2m",
+      "The skeleton of the HumanML3D representation as a dict: 't2m' (22 SMPL joints, metres, 20 fps) or "
+      "'kit' (KIT-ML's 21 joints, millimetre-scale, 12.5 fps): names, parents, chains, raw_offsets, "
+      "face_joints (r_hip, l_hip, r_shoulder, l_shoulder), left_foot, right_foot, leg_joints, "
+      "feet_threshold, fps.");
+
+  m.def(
       "recover_from_ric",
       [](FArray features) {
         if (features.ndim() != 2 && features.ndim() != 3)
@@ -68,13 +92,13 @@ void bind_humanml3d(py::module_& m) {
   m.def(
       "features_from_joints",
       [](FArray joints, std::optional<py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>> lengths,
-         double feet_threshold, bool smooth_forward, double smooth_sigma, bool uniform_skeleton,
+         std::optional<double> feet_threshold, bool smooth_forward, double smooth_sigma, bool uniform_skeleton,
          std::optional<FArray> target_offsets, bool corrected_ik_facing, bool legacy_root_sign,
          const std::string& skeleton) {
         HumanML3DFeatureOptions opt;
         opt.skeleton = &skeleton_named(skeleton);
         const int J = opt.skeleton->joints, D = humanml3d_feature_dim(J);
-        opt.feet_threshold = feet_threshold;
+        opt.feet_threshold = feet_threshold.value_or(opt.skeleton->feet_threshold);
         opt.smooth_forward = smooth_forward;
         opt.smooth_sigma = smooth_sigma;
         opt.corrected_ik_facing = corrected_ik_facing;
@@ -120,7 +144,7 @@ void bind_humanml3d(py::module_& m) {
         }
         return out;
       },
-      py::arg("joints"), py::kw_only(), py::arg("lengths") = py::none(), py::arg("feet_threshold") = 0.002,
+      py::arg("joints"), py::kw_only(), py::arg("lengths") = py::none(), py::arg("feet_threshold") = py::none(),
       py::arg("smooth_forward") = true, py::arg("smooth_sigma") = 20.0, py::arg("uniform_skeleton") = false,
       py::arg("target_offsets") = py::none(), py::arg("corrected_ik_facing") = false,
       py::arg("legacy_root_sign") = false, py::arg("skeleton") = "t2m",
@@ -128,7 +152,7 @@ void bind_humanml3d(py::module_& m) {
       "batched (N, T, 22, 3) with lengths (N,) -> (N, T-1, 263), rows past lengths[i]-1 zero (OpenMP "
       "over motions). Steps (evaluator/features/humanml3d.hpp): [uniform_skeleton: retarget to target_offsets], "
       "floor, frame-0 root x,z to the origin, initial facing to +Z, foot contacts (squared displacement < "
-      "feet_threshold), inverse kinematics on the chains with the root rotation from the Gaussian-"
+      "feet_threshold; default the skeleton's: 0.002 t2m, 0.05 kit), inverse kinematics on the chains with the root rotation from the Gaussian-"
       "smoothed facing (sigma smooth_sigma frames) as published, 6D rotations, root half-yaw increment "
       "(sign-fixed unless legacy_root_sign), root velocity, ric, local velocities. skeleton 't2m' or 'kit'.");
 

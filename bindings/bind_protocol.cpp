@@ -7,6 +7,7 @@
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
 #include "io/motion_set.hpp"
+#include "evaluator/dataset_defaults.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
 #include "evaluator/physical/physical_scoring.hpp"
@@ -93,6 +94,7 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   s.random_crops = random_crops;
   s.max_generated = max_generated;
   apply_driver_preset(driver, s);
+  run.dataset = apply_dataset(dataset, gt, models, s);
   std::vector<std::string> shard_files;
   if (!shards.is_none())
     for (const auto& p : shards) shard_files.push_back(py::str(py::module_::import("os").attr("fspath")(p)));

@@ -94,7 +94,8 @@ NpyArray numpy_to_npy(const py::handle& value, const std::string& label, const s
 py::dict motion_set_to_dict(MotionSet&& set) {
   const std::int64_t n = set.num_motions, t = set.max_frames;
   py::dict d;
-  d["joints"] = own(std::move(set.joints), {n, t, kNumJoints, 3});
+  d["joints"] = own(std::move(set.joints), {n, t, set.num_joints, 3});
+  if (set.skeleton != "humanml3d") d["skeleton"] = py::str(set.skeleton);
   d["lengths"] = own(std::move(set.lengths), {n});
   d["fps"] = py::float_(set.fps);
   if (!set.texts.empty() && !set.texts[0].empty()) {

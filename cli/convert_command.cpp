@@ -20,9 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ConvertOptions {
-  std::string from, out, captions, split = "test";
+  std::string from, out, captions, split = "test", dataset = "auto";
   std::vector<std::string> inputs;
-  std::int64_t min_frames = 40, max_frames = 200;
+  std::int64_t min_frames = -1, max_frames = 200;
   bool no_segments = false, ik = false, fold_object_scale = false;
   // which options were given, to refuse those the chosen adapter does not read
   bool captions_given = false, split_given = false, frames_given = false;
@@ -44,7 +44,7 @@ int run_convert(const ConvertOptions& o) {
   const std::string& f = o.from;
   const bool captions = o.captions_given, segs = o.no_segments, split = o.split_given || o.frames_given;
   if (f != "humanml3d") {
-    refuse(split, "--split/--min-frames/--max-frames", f);
+    refuse(split, "--split/--min-frames/--max-frames/--dataset", f);
     refuse(segs, "--no-segments", f);
   }
   if (f != "momask") refuse(o.ik, "--ik", f);
@@ -75,6 +75,7 @@ int run_convert(const ConvertOptions& o) {
     need_one_input(o);
     baselines::HumanML3DOptions h;
     h.split = o.split;
+    h.dataset = o.dataset;
     h.min_frames = o.min_frames;
     h.max_frames = o.max_frames;
     h.segments = !o.no_segments;
@@ -135,6 +136,8 @@ void add_convert_command(CLI::App& app, Action& action) {
       "  humanml3d  dataset root with new_joints/, new_joint_vecs/, texts/ and <split>.txt; keeps\n"
       "             40 <= T < 200 frames and from/to segments as the reference dataset does\n"
       "             unihm-eval convert --from humanml3d HumanML3D/ --split test --out gt.npz\n"
+      "             KIT-ML (21 joints, 251-d, 12.5 fps; keeps 24 <= T < 200) is read from the joints:\n"
+      "             unihm-eval convert --from humanml3d KIT-ML/ --split test --out kit_gt.npz\n"
       "  mld        folder of <name>.npy (T, 22, 3); captions from <name>.txt or --captions\n"
       "             unihm-eval convert --from mld samples/ --out mld.npz\n"
       "  omomo      (or chois) one .npz per sequence (trans, root_orient, pose_body, obj_*), or folders\n"
@@ -150,18 +153,22 @@ void add_convert_command(CLI::App& app, Action& action) {
   auto* cap = cmd->add_option("--captions", o->captions, "captions/prompts file (t2m-gpt, mld, momask)");
   auto* split = cmd->add_option("--split", o->split, "humanml3d: split name (<root>/<split>.txt) or a split file path")
                     ->capture_default_str();
-  auto* minf = cmd->add_option("--min-frames", o->min_frames, "humanml3d: keep motions with T >= this")
-                   ->capture_default_str();
+  auto* minf = cmd->add_option("--min-frames", o->min_frames,
+                               "humanml3d: keep motions with T >= this (default 40 HumanML3D, 24 KIT-ML)");
+  auto* dataset = cmd->add_option("--dataset", o->dataset,
+                                  "humanml3d: auto (from the joints per frame), humanml3d or kit (KIT-ML)")
+                      ->check(CLI::IsMember({"auto", "humanml3d", "kit"}))
+                      ->capture_default_str();
   auto* maxf = cmd->add_option("--max-frames", o->max_frames, "humanml3d: keep motions with T < this")
                    ->capture_default_str();
   cmd->add_flag("--no-segments", o->no_segments, "humanml3d: ignore captions of from/to segments");
   cmd->add_flag("--ik", o->ik, "momask: read the foot-IK files sample{k}_repeat{r}_len{L}_ik.npy");
   cmd->add_flag("--fold-object-scale", o->fold_object_scale,
                 "omomo/chois: store object_rot = s R when obj_scale != 1 (default: scale must be 1)");
-  cmd->callback([o, cap, split, minf, maxf, &action] {
+  cmd->callback([o, cap, split, minf, maxf, dataset, &action] {
     o->captions_given = cap->count() > 0;
     o->split_given = split->count() > 0;
-    o->frames_given = minf->count() > 0 || maxf->count() > 0;
+    o->frames_given = minf->count() > 0 || maxf->count() > 0 || dataset->count() > 0;
     action = [o] { return run_convert(*o); };
   });
 }

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "cli/commands.hpp"
+#include "evaluator/dataset_defaults.hpp"
 #include "cli/progress.hpp"
 #include "cli/report_output.hpp"
 #include "io/input_error.hpp"
@@ -99,7 +100,9 @@ void add_protocol_options(CLI::App* cmd, ScoreOptions& o) {
                   "them (README: 'Replaying a reference run')");
   cmd->add_option("--dump-draws", o.dump_draws, "write every choice this run made to this .npz (replay format)");
   cmd->add_flag("--no-crops", o.no_crops, "embed whole motions instead of the protocol's random crops");
-  cmd->add_option("--dataset", o.dataset, "dataset label for the results file");
+  cmd->add_option("--dataset", o.dataset,
+                  "dataset label for the results file; 'kit' (KIT-ML: 21 joints, 12.5 fps, the 251-d KIT evaluator) "
+                  "and 'humanml3d' also check every set's skeleton (a KIT-ML ground truth implies kit)");
   cmd->add_option("--commit", o.commit, "git commit of the scored model, recorded in the results");
   cmd->add_option("--out", o.out, "results JSON to write (written only when scoring succeeds)");
   cmd->add_option("--decimals", o.decimals, "decimals in the terminal table")->capture_default_str();
@@ -126,6 +129,7 @@ std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o) {
   in->settings = o.protocol;
   in->settings.random_crops = !o.no_crops;
   apply_driver_preset(o.driver, in->settings);
+  in->labels.dataset = apply_dataset(o.dataset, in->gt, in->models, in->settings);
   return in;
 }
 

@@ -123,14 +123,27 @@ void check_keys(const NpzArchive& arrays, const std::string& label) {
 
 void read_joints(const NpyArray& a, MotionSet& set, const std::string& label) {
   check_dtype(a.is_floating(), a, "float32 (or float64)", label, "joints");
-  if (a.shape.size() != 4 || a.shape[2] != kNumJoints || a.shape[3] != 3)
+  const bool joint_axis_ok = a.shape.size() == 4 && (a.shape[2] == kNumJoints || a.shape[2] == kKitJoints);
+  if (!joint_axis_ok || a.shape[3] != 3)
     throw InputError(label, "joints",
-                     fmt::format("wrong shape: expected (N, T, 22, 3), got {}", shape_text(a.shape)));
+                     fmt::format("wrong shape: expected (N, T, 22, 3) (HumanML3D) or (N, T, 21, 3) (KIT-ML), got {}",
+                                 shape_text(a.shape)));
   set.num_motions = a.shape[0];
   set.max_frames = a.shape[1];
+  set.num_joints = static_cast<int>(a.shape[2]);
+  set.skeleton = set.num_joints == kKitJoints ? "kit" : "humanml3d";
   if (set.num_motions == 0) throw InputError(label, "joints", "no motions (N = 0)");
   if (set.max_frames == 0) throw InputError(label, "joints", "no frames (T = 0)");
   set.joints = a.to_float32();
+}
+
+// The optional `skeleton` key: a 0-d (or (1,)) unicode string that must agree with J.
+void read_skeleton(const NpyArray& a, MotionSet& set, const std::string& label) {
+  check_dtype(a.dtype == DType::unicode, a, "a unicode string ('humanml3d' or 'kit')", label, "skeleton");
+  if (!(a.shape.empty() || (a.shape.size() == 1 && a.shape[0] == 1)))
+    throw InputError(label, "skeleton",
+                     fmt::format("wrong shape: expected a scalar () or (1,), got {}", shape_text(a.shape)));
+  set.skeleton = a.to_strings().at(0);
 }
 
 void read_fps(const NpyArray& a, MotionSet& set, const std::string& label) {
@@ -159,7 +172,7 @@ void validate_joints(const MotionSet& set, const std::string& label) {
   for (std::int64_t i = 0; i < set.num_motions; ++i)
     for (std::int64_t f = 0; f < set.lengths[i]; ++f) {
       const float* p = set.frame(i, f);
-      for (int v = 0; v < kNumJoints * 3; ++v)
+      for (int v = 0; v < set.num_joints * 3; ++v)
         if (!std::isfinite(p[v]))
           throw InputError(label, "joints",
                            fmt::format("non-finite value ({}) at frame {}, joint {}, axis {} "
@@ -169,14 +182,37 @@ void validate_joints(const MotionSet& set, const std::string& label) {
     }
 }
 
+// J and the declared skeleton agree; a mismatch names the fix (the usual near-miss: a KIT-ML file
+// labelled or converted as HumanML3D, or the reverse).
+void validate_skeleton(const MotionSet& set, const std::string& label) {
+  const int want = skeleton_joint_count(set.skeleton);
+  if (want < 0)
+    throw InputError(label, "skeleton",
+                     fmt::format("unknown skeleton '{}'; use 'humanml3d' (22 joints) or 'kit' (21 joints)", set.skeleton));
+  if (want == set.num_joints) return;
+  if (set.num_joints == kKitJoints)
+    throw InputError(label, "skeleton",
+                     fmt::format("says '{}' but the joints have 21 per frame, KIT-ML's skeleton: drop the key or "
+                                 "set skeleton='kit' (score KIT-ML with --dataset kit)",
+                                 set.skeleton));
+  throw InputError(label, "skeleton",
+                   fmt::format("says '{}' ({} joints) but the joints have {} per frame: {}", set.skeleton, want,
+                               set.num_joints,
+                               set.num_joints == kNumJoints ? "22 joints are HumanML3D's; drop the key or set "
+                                                              "skeleton='humanml3d'"
+                                                            : "use 22 (HumanML3D) or 21 (KIT-ML) joints"));
+}
+
 void validate_sizes(const MotionSet& set, const std::string& label) {
   const std::int64_t n = set.num_motions, t = set.max_frames;
   if (n <= 0) throw InputError(label, "joints", "no motions (N = 0)");
   if (t <= 0) throw InputError(label, "joints", "no frames (T = 0)");
-  if (static_cast<std::int64_t>(set.joints.size()) != n * t * kNumJoints * 3)
+  validate_skeleton(set, label);
+  const std::int64_t J = set.num_joints;
+  if (static_cast<std::int64_t>(set.joints.size()) != n * t * J * 3)
     throw InputError(label, "joints",
-                     fmt::format("holds {} values; (N, T, 22, 3) = ({}, {}, 22, 3) needs {}",
-                                 set.joints.size(), n, t, n * t * kNumJoints * 3));
+                     fmt::format("holds {} values; (N, T, {}, 3) = ({}, {}, {}, 3) needs {}", set.joints.size(),
+                                 J, n, t, J, n * t * J * 3));
   if (static_cast<std::int64_t>(set.lengths.size()) != n)
     throw InputError(label, "lengths",
                      fmt::format("wrong shape: expected (N,) = ({},), got ({},)", n, set.lengths.size()));
@@ -203,9 +239,15 @@ void validate_texts(const MotionSet& set, const std::string& label) {
 
 }  // namespace
 
+int skeleton_joint_count(const std::string& skeleton) {
+  if (skeleton == "humanml3d") return kNumJoints;
+  if (skeleton == "kit") return kKitJoints;
+  return -1;
+}
+
 const std::vector<std::string>& motion_set_keys() {
   static const std::vector<std::string> keys = [] {
-    std::vector<std::string> k = {"joints", "lengths", "fps", "texts", "group"};
+    std::vector<std::string> k = {"joints", "lengths", "fps", "texts", "group", "skeleton"};
     for (const auto& s : extra_specs()) k.push_back(s.key);
     return k;
   }();
@@ -224,9 +266,11 @@ MotionSet MotionSet::subset(const std::vector<std::int64_t>& indices) const {
   out.num_motions = static_cast<std::int64_t>(indices.size());
   out.max_frames = max_frames;
   out.fps = fps;
+  out.num_joints = num_joints;
+  out.skeleton = skeleton;
   out.texts_flat = texts_flat;
   out.source = source;
-  const std::size_t frame_values = static_cast<std::size_t>(max_frames) * kNumJoints * 3;
+  const std::size_t frame_values = static_cast<std::size_t>(max_frames) * num_joints * 3;
   for (auto i : indices) {
     if (i < 0 || i >= num_motions)
       throw std::out_of_range(fmt::format("MotionSet::subset: index {} outside [0, {})", i, num_motions));
@@ -281,6 +325,7 @@ MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& l
   set.lengths = lengths.to_int64();
 
   read_fps(arrays.at("fps"), set, label);
+  if (auto it = arrays.find("skeleton"); it != arrays.end()) read_skeleton(it->second, set, label);
   if (auto it = arrays.find("texts"); it != arrays.end()) read_texts(it->second, set, label);
   if (auto it = arrays.find("group"); it != arrays.end()) {
     check_dtype(it->second.is_integer(), it->second, "an integer type (int32 or int64)", label, "group");
@@ -296,7 +341,8 @@ MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& l
 NpzArchive motion_set_to_archive(const MotionSet& set) {
   const std::int64_t n = set.num_motions;
   NpzArchive out = set.extras;
-  out["joints"] = NpyArray::from_float32({n, set.max_frames, kNumJoints, 3}, set.joints.data());
+  out["joints"] = NpyArray::from_float32({n, set.max_frames, set.num_joints, 3}, set.joints.data());
+  if (set.skeleton != "humanml3d") out["skeleton"] = NpyArray::from_strings({}, {set.skeleton});
   out["lengths"] = NpyArray::from_int64({n}, set.lengths.data());
   out["fps"] = NpyArray::from_float64({}, &set.fps);
   std::size_t k = set.texts.empty() ? 0 : set.texts[0].size();

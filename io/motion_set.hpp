@@ -11,13 +11,21 @@
 
 namespace unihm {
 
-constexpr int kNumJoints = 22;
+constexpr int kNumJoints = 22;  // HumanML3D / SMPL body joints (docs/protocol.md 1.8)
+constexpr int kKitJoints = 21;  // KIT-ML joints (docs/protocol.md 1.10)
+
+// The skeleton a set's joints follow: "humanml3d" (22 SMPL body joints, metres, 20 fps) or "kit"
+// (KIT-ML's 21 joints, millimetre-scale, 12.5 fps). Stored under the optional `skeleton` key (a 0-d
+// unicode string); absent, it follows from J (22 -> humanml3d, 21 -> kit). Only "kit" is written.
+int skeleton_joint_count(const std::string& skeleton);  // 22, 21, or -1 when unknown
 
 struct MotionSet {
   std::int64_t num_motions = 0;       // N
   std::int64_t max_frames = 0;        // T
   double fps = 20.0;                  // stored as a float64 scalar, as np.savez(fps=20.0) writes it
-  std::vector<float> joints;          // (N, T, 22, 3) global positions, metres, y-up
+  int num_joints = kNumJoints;        // J: 22 (humanml3d) or 21 (kit)
+  std::string skeleton = "humanml3d";  // see skeleton_joint_count
+  std::vector<float> joints;          // (N, T, J, 3) global positions, y-up (humanml3d: metres)
   std::vector<std::int64_t> lengths;  // (N,), 1 <= lengths[i] <= T
   // (N, K) captions, K >= 0 per set (K = 0: no texts). texts[i][k].
   std::vector<std::vector<std::string>> texts;
@@ -30,12 +38,13 @@ struct MotionSet {
   NpzArchive extras;
   std::string source;  // the file it was loaded from ("" if built in memory)
 
-  // Frame f of motion i: 22 x 3 row-major.
+  bool is_kit() const { return skeleton == "kit"; }
+  // Frame f of motion i: J x 3 row-major.
   const float* frame(std::int64_t i, std::int64_t f) const {
-    return joints.data() + ((i * max_frames + f) * kNumJoints) * 3;
+    return joints.data() + ((i * max_frames + f) * num_joints) * 3;
   }
   float* frame(std::int64_t i, std::int64_t f) {
-    return joints.data() + ((i * max_frames + f) * kNumJoints) * 3;
+    return joints.data() + ((i * max_frames + f) * num_joints) * 3;
   }
   std::vector<std::string> first_texts() const;  // texts[i][0] or "" per motion
 

@@ -1,6 +1,8 @@
 // Weight-free motion features (FID_k / FID_g style, after Bailando on AIST++), on the 22-joint SMPL
-// skeleton of docs/protocol.md 1.8. The independent reference is tests/reference/motion_features.py; keep
-// the two in step.
+// skeleton of docs/protocol.md 1.8, or on KIT-ML's 21 joints (docs/protocol.md 1.10) through the same
+// named joints (MotionFeatureJoints::kit21: pelvis 0, neck 3, head 4, left/right hip 16/11, knee 17/12,
+// ankle 18/13, foot (toe) 20/15, shoulder 8/5, elbow 9/6, wrist 10/7); the indices below are the SMPL
+// ones. The independent reference is tests/reference/motion_features.py; keep the two in step.
 //
 // Input: L >= 3 frames of 22 x 3 global positions p[t][j] (metres, y-up), sampled at fps.
 // All arithmetic is in double; the result is rounded to float32 once at the end.
@@ -58,6 +60,7 @@
 #include "metrics/motion_features.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -66,8 +69,6 @@
 namespace unihm {
 namespace {
 
-constexpr int kJ = 22;
-constexpr int kKineticDim = 3 * kJ;
 constexpr int kGeomRelations = 27;
 constexpr int kGeometricDim = 2 * kGeomRelations;
 constexpr double kPi = 3.14159265358979323846;
@@ -84,23 +85,28 @@ inline V3 cross(V3 a, V3 b) {
 inline double norm(V3 a) { return std::sqrt(dot(a, a)); }
 inline double angle(V3 a, V3 b) { return std::atan2(norm(cross(a, b)), dot(a, b)); }
 
-inline V3 at(const float* joints, int t, int j) {
-  const float* p = joints + (static_cast<std::ptrdiff_t>(t) * kJ + j) * 3;
-  return {static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2])};
-}
+// Joint j of frame t of a (frames, J, 3) array.
+struct Frames {
+  const float* data;
+  int J;
+  V3 operator()(int t, int j) const {
+    const float* p = data + (static_cast<std::ptrdiff_t>(t) * J + j) * 3;
+    return {static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2])};
+  }
+};
 
-void kinetic(const float* joints, int frames, double fps, float* out) {
+void kinetic(const Frames& at, int frames, double fps, float* out) {
   const double fps2 = fps * fps;
-  for (int j = 0; j < kJ; ++j) {
+  for (int j = 0; j < at.J; ++j) {
     double h = 0.0, v = 0.0, e = 0.0;
     for (int t = 0; t + 1 < frames; ++t) {
-      const V3 d = at(joints, t + 1, j) - at(joints, t, j);
+      const V3 d = at(t + 1, j) - at(t, j);
       const double vx = d.x * fps, vy = d.y * fps, vz = d.z * fps;
       h += 0.5 * (vx * vx + vz * vz);
       v += 0.5 * (vy * vy);
     }
     for (int t = 0; t + 2 < frames; ++t) {
-      const V3 p0 = at(joints, t, j), p1 = at(joints, t + 1, j), p2 = at(joints, t + 2, j);
+      const V3 p0 = at(t, j), p1 = at(t + 1, j), p2 = at(t + 2, j);
       const V3 acc{(p2.x - 2.0 * p1.x + p0.x) * fps2, (p2.y - 2.0 * p1.y + p0.y) * fps2,
                    (p2.z - 2.0 * p1.z + p0.z) * fps2};
       e += norm(acc);
@@ -116,9 +122,8 @@ struct Facing {
   double yaw;
 };
 
-Facing facing(const float* joints, int t) {
-  const V3 across = (at(joints, t, 2) - at(joints, t, 1)) +
-                    (at(joints, t, 17) - at(joints, t, 16));
+Facing facing(const Frames& at, const MotionFeatureJoints& k, int t) {
+  const V3 across = (at(t, k.r_hip) - at(t, k.l_hip)) + (at(t, k.r_shoulder) - at(t, k.l_shoulder));
   double fx = across.z, fz = -across.x;
   const double n = std::sqrt(fx * fx + fz * fz);
   if (n < 1e-8) {
@@ -135,10 +140,22 @@ Facing facing(const float* joints, int t) {
   return r;
 }
 
-void geometric(const float* joints, int frames, double fps, float* out) {
-  double floor_y = at(joints, 0, 0).y;
+// SMPL index -> the skeleton's joint, for the relations below (written with SMPL indices).
+std::array<int, 22> smpl_map(const MotionFeatureJoints& k) {
+  std::array<int, 22> m{};
+  m.fill(-1);
+  m[0] = k.pelvis, m[1] = k.l_hip, m[2] = k.r_hip, m[4] = k.l_knee, m[5] = k.r_knee, m[7] = k.l_ankle;
+  m[8] = k.r_ankle, m[10] = k.l_foot, m[11] = k.r_foot, m[12] = k.neck, m[15] = k.head;
+  m[16] = k.l_shoulder, m[17] = k.r_shoulder, m[18] = k.l_elbow, m[19] = k.r_elbow, m[20] = k.l_wrist;
+  m[21] = k.r_wrist;
+  return m;
+}
+
+void geometric(const Frames& at, const MotionFeatureJoints& sk, int frames, double fps, float* out) {
+  double floor_y = at(0, 0).y;
   for (int t = 0; t < frames; ++t)
-    for (int j = 0; j < kJ; ++j) floor_y = std::min(floor_y, at(joints, t, j).y);
+    for (int j = 0; j < at.J; ++j) floor_y = std::min(floor_y, at(t, j).y);
+  const std::array<int, 22> smpl = smpl_map(sk);
 
   // scratch: kGeomRelations columns of `frames` values each
   std::vector<double> q(static_cast<std::size_t>(kGeomRelations) * frames);
@@ -146,9 +163,9 @@ void geometric(const float* joints, int frames, double fps, float* out) {
   const V3 up{0, 1, 0}, down{0, -1, 0};
   double prev_yaw = 0.0;
   for (int t = 0; t < frames; ++t) {
-    V3 p[kJ];
-    for (int j = 0; j < kJ; ++j) p[j] = at(joints, t, j);
-    const Facing fc = facing(joints, t);
+    V3 p[22];  // the relations' joints at their SMPL indices (the others unused)
+    for (int j = 0; j < 22; ++j) p[j] = smpl[j] < 0 ? V3{0, 0, 0} : at(t, smpl[j]);
+    const Facing fc = facing(at, sk, t);
     const V3 r20 = p[20] - p[0], r21 = p[21] - p[0], r10 = p[10] - p[0], r11 = p[11] - p[0];
     col(0)[t] = p[0].y - floor_y;
     col(1)[t] = p[15].y - floor_y;
@@ -175,8 +192,8 @@ void geometric(const float* joints, int frames, double fps, float* out) {
     col(22)[t] = dot(r11, fc.f);
     if (t > 0) {
       // velocity sample t-1 uses the facing of frame t-1; recompute it (cheap, keeps one pass)
-      const Facing fp = facing(joints, t - 1);
-      const V3 d = p[0] - at(joints, t - 1, 0);
+      const Facing fp = facing(at, sk, t - 1);
+      const V3 d = p[0] - at(t - 1, sk.pelvis);
       const V3 v{d.x * fps, d.y * fps, d.z * fps};
       col(23)[t - 1] = std::sqrt(v.x * v.x + v.z * v.z);
       col(24)[t - 1] = dot(v, fp.f);
@@ -202,24 +219,43 @@ void geometric(const float* joints, int frames, double fps, float* out) {
 
 }  // namespace
 
-int motion_feature_dim(MotionFeatureKind kind) {
-  return kind == MotionFeatureKind::kinetic ? kKineticDim : kGeometricDim;
+const MotionFeatureJoints& MotionFeatureJoints::smpl22() {
+  static const MotionFeatureJoints k{22, 0, 12, 15, 1, 2, 4, 5, 7, 8, 10, 11, 16, 17, 18, 19, 20, 21};
+  return k;
+}
+
+const MotionFeatureJoints& MotionFeatureJoints::kit21() {
+  static const MotionFeatureJoints k{21, 0, 3, 4, 16, 11, 17, 12, 18, 13, 20, 15, 8, 5, 9, 6, 10, 7};
+  return k;
+}
+
+const MotionFeatureJoints& MotionFeatureJoints::for_count(int joints) {
+  if (joints == 22) return smpl22();
+  if (joints == 21) return kit21();
+  throw std::invalid_argument("motion_features: no skeleton with " + std::to_string(joints) +
+                              " joints (22 HumanML3D, 21 KIT-ML)");
+}
+
+int motion_feature_dim(MotionFeatureKind kind, int joints) {
+  return kind == MotionFeatureKind::kinetic ? 3 * joints : kGeometricDim;
 }
 
 std::string motion_feature_name(MotionFeatureKind kind) {
   return kind == MotionFeatureKind::kinetic ? "kinetic" : "geometric";
 }
 
-void motion_features(MotionFeatureKind kind, const float* joints, int frames, float fps, float* out) {
+void motion_features(MotionFeatureKind kind, const float* joints, int frames, float fps, float* out,
+                     const MotionFeatureJoints& skeleton) {
   if (frames < 3)
     throw std::invalid_argument("motion_features: needs at least 3 frames, got " +
                                 std::to_string(frames));
   if (!(fps > 0.0f) || !std::isfinite(fps))
     throw std::invalid_argument("motion_features: fps must be positive and finite");
+  const Frames at{joints, skeleton.count};
   if (kind == MotionFeatureKind::kinetic)
-    kinetic(joints, frames, static_cast<double>(fps), out);
+    kinetic(at, frames, static_cast<double>(fps), out);
   else
-    geometric(joints, frames, static_cast<double>(fps), out);
+    geometric(at, skeleton, frames, static_cast<double>(fps), out);
 }
 
 }  // namespace unihm

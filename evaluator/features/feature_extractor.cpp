@@ -1,5 +1,7 @@
 #include "evaluator/features/feature_extractor.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -20,17 +22,24 @@ std::vector<Crop> full_length_crops(const std::vector<std::int64_t>& lengths) {
 }
 
 RowMatrixF WeightFreeExtractor::raw_features(const MotionSet& set, const std::vector<Crop>& crops) const {
+  if (set.num_joints != joints_)
+    throw InputError(set.source, "joints",
+                     fmt::format("has {} joints per frame ({}) but the ground truth has {}: score KIT-ML and "
+                                 "HumanML3D sets separately",
+                                 set.num_joints, set.skeleton, joints_));
+  const MotionFeatureJoints& skeleton = MotionFeatureJoints::for_count(joints_);
   const std::int64_t n = static_cast<std::int64_t>(crops.size());
   RowMatrixF out(n, embedding_dim());
 #pragma omp parallel for schedule(dynamic, 16)
   for (std::int64_t i = 0; i < n; ++i) {
     motion_features(kind_, set.frame(i, crops[i].start), static_cast<int>(crops[i].length), set.fps,
-                    out.row(i).data());
+                    out.row(i).data(), skeleton);
   }
   return out;
 }
 
 void WeightFreeExtractor::fit(const MotionSet& ground_truth) {
+  joints_ = ground_truth.num_joints;
   const RowMatrixF f = raw_features(ground_truth, full_length_crops(ground_truth.lengths));
   const Eigen::MatrixXd fd = f.cast<double>();
   const Eigen::RowVectorXd mean = fd.colwise().mean();

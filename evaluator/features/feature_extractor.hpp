@@ -44,7 +44,7 @@ class WeightFreeExtractor : public FeatureExtractor {
  public:
   explicit WeightFreeExtractor(MotionFeatureKind kind) : kind_(kind) {}
   std::string name() const override { return motion_feature_name(kind_); }
-  int embedding_dim() const override { return motion_feature_dim(kind_); }
+  int embedding_dim() const override { return motion_feature_dim(kind_, joints_); }
   int min_frames() const override { return 3; }
   void fit(const MotionSet& ground_truth) override;
   RowMatrixF embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const override;
@@ -52,6 +52,7 @@ class WeightFreeExtractor : public FeatureExtractor {
  private:
   RowMatrixF raw_features(const MotionSet& set, const std::vector<Crop>& crops) const;
   MotionFeatureKind kind_;
+  int joints_ = 22;  // the ground truth's skeleton (fit), 22 or KIT-ML's 21
   Eigen::RowVectorXf mean_, inv_std_;
 };
 

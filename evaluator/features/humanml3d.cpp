@@ -146,8 +146,12 @@ double max_abs(const V3& v) { return std::max({std::abs(v.x), std::abs(v.y), std
 
 HumanML3DSkeleton make_skeleton(int joints, std::vector<std::array<double, 3>> raw,
                                 std::vector<std::vector<int>> chains, std::array<int, 4> face,
-                                std::array<int, 2> left, std::array<int, 2> right, std::array<int, 2> leg) {
+                                std::array<int, 2> left, std::array<int, 2> right, std::array<int, 2> leg,
+                                double feet_threshold, double fps, std::vector<std::string> names) {
   HumanML3DSkeleton s;
+  s.feet_threshold = feet_threshold;
+  s.fps = fps;
+  s.names = std::move(names);
   s.joints = joints;
   s.raw_offsets = std::move(raw);
   s.chains = std::move(chains);
@@ -186,19 +190,27 @@ const HumanML3DSkeleton& HumanML3DSkeleton::t2m() {
        {0, -1, 0}, {0, 1, 0},  {0, 0, 1},  {0, 0, 1},  {0, 1, 0},  {1, 0, 0},  {-1, 0, 0}, {0, 0, 1},
        {0, -1, 0}, {0, -1, 0}, {0, -1, 0}, {0, -1, 0}, {0, -1, 0}, {0, -1, 0}},
       {{0, 2, 5, 8, 11}, {0, 1, 4, 7, 10}, {0, 3, 6, 9, 12, 15}, {9, 14, 17, 19, 21}, {9, 13, 16, 18, 20}},
-      {2, 1, 17, 16}, {7, 10}, {8, 11}, {5, 8});
+      {2, 1, 17, 16}, {7, 10}, {8, 11}, {5, 8}, 0.002, 20.0,
+      {"pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
+       "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head",
+       "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist"});
   return s;
 }
 
 const HumanML3DSkeleton& HumanML3DSkeleton::kit() {
-  // KIT-ML as in HumanML3D's paramUtil (from the published description; no KIT test vector here).
+  // KIT-ML as in HumanML3D's / text-to-motion's paramUtil.py (kit_raw_offsets, kit_kinematic_chain) and
+  // scripts/motion_process.py's KIT block (face_joint_indx, fid_l / fid_r, l_idx1 / l_idx2, feet_thre
+  // 0.05 on the millimetre-scale positions, 12.5 fps).
   static const HumanML3DSkeleton s = make_skeleton(
       21,
       {{0, 0, 0},  {0, 1, 0},  {0, 1, 0},  {0, 1, 0},  {0, 1, 0},  {1, 0, 0},  {0, -1, 0},
        {0, -1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, -1, 0}, {1, 0, 0},  {0, -1, 0}, {0, -1, 0},
        {0, 0, 1},  {0, 0, 1},  {-1, 0, 0}, {0, -1, 0}, {0, -1, 0}, {0, 0, 1},  {0, 0, 1}},
       {{0, 11, 12, 13, 14, 15}, {0, 16, 17, 18, 19, 20}, {0, 1, 2, 3, 4}, {3, 5, 6, 7}, {3, 8, 9, 10}},
-      {11, 16, 5, 8}, {19, 20}, {14, 15}, {17, 18});
+      {11, 16, 5, 8}, {19, 20}, {14, 15}, {17, 18}, 0.05, 12.5,
+      {"root", "spine_lower", "spine_upper", "neck", "head", "right_shoulder", "right_elbow", "right_wrist",
+       "left_shoulder", "left_elbow", "left_wrist", "right_hip", "right_knee", "right_ankle", "right_midfoot",
+       "right_toe", "left_hip", "left_knee", "left_ankle", "left_midfoot", "left_toe"});
   return s;
 }
 
@@ -303,6 +315,7 @@ void features_from_joints(const float* joints, int frames, float* out, const Hum
 
   const int ric0 = 4, rot0 = ric0 + 3 * (J - 1), vel0 = rot0 + 6 * (J - 1), feet0 = vel0 + 3 * J;
   const int foot[4] = {sk.left_foot[0], sk.left_foot[1], sk.right_foot[0], sk.right_foot[1]};
+  const double feet_threshold = opt.feet_threshold < 0 ? sk.feet_threshold : opt.feet_threshold;
   for (int t = 0; t + 1 < frames; ++t) {
     float* o = out + static_cast<size_t>(t) * D;
     const Q r0 = quat[static_cast<size_t>(t) * J], r1 = quat[static_cast<size_t>(t + 1) * J];
@@ -334,7 +347,7 @@ void features_from_joints(const float* joints, int frames, float* out, const Hum
     // 4. foot contacts
     for (int k = 0; k < 4; ++k) {
       const V3 d = P(t + 1, foot[k]) - P(t, foot[k]);
-      o[feet0 + k] = dot(d, d) < opt.feet_threshold ? 1.0f : 0.0f;
+      o[feet0 + k] = dot(d, d) < feet_threshold ? 1.0f : 0.0f;
     }
   }
 }

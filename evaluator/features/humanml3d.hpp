@@ -11,7 +11,8 @@
 //   [.. +6(J-1)]            6D rotations of joints 1..J-1: first two columns of the local rotation
 //                           matrix, (R00, R10, R20, R01, R11, R21)
 //   [.. +3J]                joint velocities from t to t+1, in the facing frame of t
-//   [last 4]                foot contacts of left foot joints (7, 10), then right (8, 11)
+//   [last 4]                foot contacts of left foot joints (7, 10), then right (8, 11); KIT:
+//                           left (19, 20), then right (14, 15)
 // r_t is the root quaternion world -> facing frame (it maps the facing direction to +Z).
 //
 // features_from_joints performs exactly these steps, in this order, on (T, J, 3) joints:
@@ -26,7 +27,8 @@
 //   3. initial facing: rotate about +y so that up x across points to +Z, across = normalised
 //      (right hip - left hip) + (right shoulder - left shoulder) of frame 0 (joints 2-1, 17-16).
 //   4. foot contacts: per frame t < T-1 and foot joint, |p_{t+1} - p_t|^2 (x, y, z summed) <
-//      feet_threshold (0.002), as 1 / 0.
+//      feet_threshold (the skeleton's: 0.002 m^2 HumanML3D, 0.05 KIT in its own millimetre-scale
+//      units, as the reference preprocessing passes them), as 1 / 0.
 //   5. inverse kinematics: facing per frame = up x across with the published IK's across
 //      (LEFT hip - right hip) + (right shoulder - left shoulder) (HumanML3D issues #107/#112: its
 //      variable names swap the hips; `corrected_ik_facing` uses right - left for both), Gaussian
@@ -45,6 +47,7 @@
 // the end (tests/test_humanml3d_parity.py measures it on 012314).
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace unihm {
@@ -57,10 +60,22 @@ struct HumanML3DSkeleton {
   std::array<int, 4> face_joints{};                // right hip, left hip, right shoulder, left shoulder
   std::array<int, 2> left_foot{}, right_foot{};    // foot-contact joints (features: left then right)
   std::array<int, 2> leg_joints{};                 // bones ending here set the uniform-skeleton scale
+  double feet_threshold = 0.002;                   // foot-contact threshold of its preprocessing
+  double fps = 20.0;                               // frame rate of the dataset
+  std::vector<std::string> names;                  // one per joint, in order
   std::vector<int> parents() const;                // from the chains; -1 for the root
 
   static const HumanML3DSkeleton& t2m();  // HumanML3D, 22 SMPL joints (docs/protocol.md 1.8)
-  static const HumanML3DSkeleton& kit();  // KIT-ML, 21 joints (no test vector here: unverified)
+  // KIT-ML, 21 joints (docs/protocol.md 1.10), millimetre-scale positions, 12.5 fps. Order (sides as
+  // the T2M preprocessing assigns them, face_joint_indx / fid_r / fid_l):
+  //   0 root, 1 spine_lower, 2 spine_upper, 3 neck (the arm chains start here), 4 head,
+  //   5 right_shoulder, 6 right_elbow, 7 right_wrist, 8 left_shoulder, 9 left_elbow, 10 left_wrist,
+  //   11 right_hip, 12 right_knee, 13 right_ankle, 14 right_midfoot, 15 right_toe,
+  //   16 left_hip, 17 left_knee, 18 left_ankle, 19 left_midfoot, 20 left_toe.
+  // Chains [0,11..15] [0,16..20] [0,1,2,3,4] [3,5,6,7] [3,8,9,10]. (The KIT database's MMM marker
+  // codes, root BP BT BLN BUN LS LE LW RS RE RW LH LK LA LMrot LF RH RK RA RMrot RF, label 5-7 and
+  // 11-15 "L": the features only depend on the indices.)
+  static const HumanML3DSkeleton& kit();
 };
 
 // 4 + 9 (J - 1) + 3 J + 4 = 12 J - 1 (263 for 22 joints, 251 for 21).
@@ -74,7 +89,7 @@ int humanml3d_joints_from_dim(int dim);
 void recover_from_ric(const float* features, int frames, float* joints_out, int joints = 22);
 
 struct HumanML3DFeatureOptions {
-  double feet_threshold = 0.002;   // squared displacement per frame (m^2)
+  double feet_threshold = -1.0;    // squared displacement per frame; < 0: the skeleton's (0.002 / 0.05)
   bool smooth_forward = true;      // Gaussian-smoothed facing for the root rotation (published)
   double smooth_sigma = 20.0;      // frames
   bool corrected_ik_facing = false;  // true: right - left hips in step 5 (not the published data)

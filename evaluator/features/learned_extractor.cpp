@@ -57,9 +57,23 @@ const LearnedExtractor::SetFeatures& LearnedExtractor::features_of(const MotionS
   const int d = evaluator_.feature_dim();
   auto given = set.extras.find("features");
   const bool has_features = given != set.extras.end() && given->second.shape.size() == 3 && given->second.shape[2] == d;
-  if (!has_features && d != humanml3d_feature_dim(kNumJoints))
+  const HumanML3DSkeleton& skeleton = set.is_kit() ? HumanML3DSkeleton::kit() : HumanML3DSkeleton::t2m();
+  if (!has_features && d != humanml3d_feature_dim(set.num_joints)) {
+    const int joints_d = humanml3d_feature_dim(set.num_joints);
+    if (joints_d == humanml3d_feature_dim(kKitJoints) && d == humanml3d_feature_dim(kNumJoints))
+      throw InputError(set.source, "joints",
+                       "a KIT-ML set (21 joints, 251-d features) scored with a HumanML3D evaluator (263-d): use the "
+                       "KIT evaluator (tools/convert_t2m_evaluator.py on kit/text_mot_match/model/finest.tar with "
+                       "kit_mean.npy / kit_std.npy) and --dataset kit");
+    if (joints_d == humanml3d_feature_dim(kNumJoints) && d == humanml3d_feature_dim(kKitJoints))
+      throw InputError(set.source, "joints",
+                       "a HumanML3D set (22 joints, 263-d features) scored with a KIT-ML evaluator (251-d): use the "
+                       "HumanML3D (t2m) evaluator, or give KIT-ML's 21-joint motions");
     throw InputError(set.source, "features",
                      fmt::format("the evaluator takes {}-d features; give them as 'features' (N, T, {})", d, d));
+  }
+  HumanML3DFeatureOptions feature_options;
+  feature_options.skeleton = &skeleton;
   for (std::int64_t i = 0; i < set.num_motions; ++i)  // checked here: nothing may throw inside the loop below
     if (set.lengths[i] < 2)
       throw InputError(set.source, "lengths", "HumanML3D features need at least 2 frames", i);
@@ -83,7 +97,7 @@ const LearnedExtractor::SetFeatures& LearnedExtractor::features_of(const MotionS
     if (has_features)
       std::copy_n(given_values.data() + i * set.max_frames * d, f.lengths[i] * d, out);
     else
-      features_from_joints(set.frame(i, 0), static_cast<int>(set.lengths[i]), out);
+      features_from_joints(set.frame(i, 0), static_cast<int>(set.lengths[i]), out, feature_options);
     for (std::int64_t k = 0; k < f.lengths[i] * d; ++k) out[k] = (out[k] - mean[k % d]) / std[k % d];
   }
   return features_.emplace(&set, std::move(f)).first->second;

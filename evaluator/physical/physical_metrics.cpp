@@ -361,6 +361,10 @@ std::vector<std::string> physical_metric_names(const MotionSet& set, bool with_r
 }
 
 PhysicalMetricsResult physical_metrics(const MotionSet& set, const PhysicalOptions& options, const MotionSet* reference) {
+  if (set.num_joints != kNumJoints)  // bodies, contacts and foot sliding are defined on the SMPL joints
+    throw InputError(set.source.empty() ? "motion set" : set.source, "joints",
+                     fmt::format("physical metrics need the 22 SMPL joints; this set has {} ({} skeleton)",
+                                 set.num_joints, set.skeleton));
   const SetContext ctx(set);
   if (reference != nullptr) check_reference(set, *reference, ctx.label);
   const BodySource bodies(set, options);
