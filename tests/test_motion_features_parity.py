@@ -64,6 +64,6 @@ def test_bad_input():
     with pytest.raises(ValueError):
         unihm_eval.motion_features(np.zeros((2, 22, 3), np.float32))
     with pytest.raises(ValueError):
-        unihm_eval.motion_features(np.zeros((10, 21, 3), np.float32))
+        unihm_eval.motion_features(np.zeros((10, 19, 3), np.float32))  # 21 joints is KIT-ML (tests/test_kit_ml.py)
     with pytest.raises(ValueError):
         unihm_eval.motion_features(np.zeros((10, 22, 3), np.float32), kind="nope")

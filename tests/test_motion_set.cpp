@@ -171,10 +171,11 @@ TEST_CASE("motion set rejects each bad input with file, key and sample", "[motio
   a["joints"] = NpyArray::from_int32({N, T, 22, 3}, ints.data());
   check_error(load_error(a, p), p, "joints", -1, "wrong dtype: expected float32");
 
-  std::vector<float> j21(N * T * 21 * 3, 0.f);
+  std::vector<float> j19(N * T * 19 * 3, 0.f);  // 21 is KIT-ML's skeleton (valid); 19 is nobody's
   a = valid_archive();
-  a["joints"] = NpyArray::from_float32({N, T, 21, 3}, j21.data());
-  check_error(load_error(a, p), p, "joints", -1, "expected (N, T, 22, 3), got (5, 12, 21, 3)");
+  a["joints"] = NpyArray::from_float32({N, T, 19, 3}, j19.data());
+  check_error(load_error(a, p), p, "joints", -1,
+              "expected (N, T, 22, 3) (HumanML3D) or (N, T, 21, 3) (KIT-ML), got (5, 12, 19, 3)");
 
   a = valid_archive();
   a["joints"] = NpyArray::from_float32({0, T, 22, 3}, nullptr);

@@ -112,10 +112,11 @@ def test_length_past_t(tmp_path):
                      joints=joints, lengths=lengths, fps=20.0)
 
 
-def test_joints_with_21_joints(tmp_path):
+def test_joints_with_19_joints(tmp_path):
+    # 21 joints are KIT-ML's skeleton and valid (tests/test_kit_ml.py); 19 are nobody's
     joints, lengths = make_arrays()
-    write_and_expect(tmp_path, r"key 'joints'.*expected \(N, T, 22, 3\), got \(6, 40, 21, 3\)",
-                     joints=joints[:, :, :21], lengths=lengths, fps=20.0)
+    write_and_expect(tmp_path, r"key 'joints'.*expected \(N, T, 22, 3\) \(HumanML3D\) or \(N, T, 21, 3\) \(KIT-ML\), "
+                     r"got \(6, 40, 19, 3\)", joints=joints[:, :, :19], lengths=lengths, fps=20.0)
 
 
 def test_unknown_key_is_not_ignored(tmp_path):

@@ -11,6 +11,8 @@ features_from_joints(joints) mirrors the C++ steps one by one:
   Gaussian-smoothed facing, frame 0 forced to identity) -> 6D of joints 1..J-1 -> root half yaw
   increment, root velocity in the facing frame, root height, ric, local velocities.
 """
+from collections import namedtuple
+
 import numpy as np
 
 T2M_RAW_OFFSETS = np.array(
@@ -22,6 +24,12 @@ T2M_CHAINS = [[0, 2, 5, 8, 11], [0, 1, 4, 7, 10], [0, 3, 6, 9, 12, 15], [9, 14, 
 R_HIP, L_HIP, R_SHOULDER, L_SHOULDER = 2, 1, 17, 16
 LEFT_FOOT, RIGHT_FOOT = [7, 10], [8, 11]
 LEG = [5, 8]  # bones whose lengths set the uniform-skeleton scale
+
+# A skeleton of the representation; every function below takes one (default T2M). KIT-ML's is in
+# tests/reference/kit_ml.py.
+Skeleton = namedtuple("Skeleton", "raw_offsets chains r_hip l_hip r_shoulder l_shoulder left_foot right_foot leg "
+                                  "feet_threshold")
+T2M = Skeleton(T2M_RAW_OFFSETS, T2M_CHAINS, R_HIP, L_HIP, R_SHOULDER, L_SHOULDER, LEFT_FOOT, RIGHT_FOOT, LEG, 0.002)
 
 
 def feature_dim(joints):
@@ -116,20 +124,21 @@ def gaussian_smooth(x, sigma=20.0, truncate=4.0):
     return np.einsum("tk,tk...->t...", np.broadcast_to(k, idx.shape), x[idx])
 
 
-def _forward(p, face="published"):
+def _forward(p, face="published", sk=T2M):
+    shoulders = p[:, sk.r_shoulder] - p[:, sk.l_shoulder]
     if face == "published":   # the feature IK's across: (left - right hip) + (right - left shoulder)
-        across = (p[:, L_HIP] - p[:, R_HIP]) + (p[:, R_SHOULDER] - p[:, L_SHOULDER])
+        across = (p[:, sk.l_hip] - p[:, sk.r_hip]) + shoulders
     else:                     # both right minus left, as the initial facing step
-        across = (p[:, R_HIP] - p[:, L_HIP]) + (p[:, R_SHOULDER] - p[:, L_SHOULDER])
+        across = (p[:, sk.r_hip] - p[:, sk.l_hip]) + shoulders
     across = across / np.linalg.norm(across, axis=-1, keepdims=True)
     return np.cross(np.array([0.0, 1.0, 0.0]), across)
 
 
-def inverse_kinematics(p, smooth=True, sigma=20.0, face="published"):
+def inverse_kinematics(p, smooth=True, sigma=20.0, face="published", sk=T2M):
     """(T, J, 3) -> (T, J, 4) quaternions: [:, 0] root (world -> facing, frame 0 = identity), [:, j]
     the local rotation of the bone ending at j (chains each start from the root rotation)."""
     T, J, _ = p.shape
-    fwd = _forward(p, face)
+    fwd = _forward(p, face, sk)
     if smooth:
         fwd = gaussian_smooth(fwd, sigma)
     fwd /= np.linalg.norm(fwd, axis=-1, keepdims=True)
@@ -138,23 +147,23 @@ def inverse_kinematics(p, smooth=True, sigma=20.0, face="published"):
     quat = np.zeros((T, J, 4))
     quat[:, :, 0] = 1.0
     quat[:, 0] = root
-    for chain in T2M_CHAINS:
+    for chain in sk.chains:
         R = root
         for a, b in zip(chain[:-1], chain[1:]):
             bone = p[:, b] - p[:, a]
             bone = bone / np.linalg.norm(bone, axis=-1, keepdims=True)
-            g = qbetween(T2M_RAW_OFFSETS[b], bone)
+            g = qbetween(np.asarray(sk.raw_offsets[b], np.float64), bone)
             loc = qmul(qinv(R), g)
             quat[:, b] = loc
             R = qmul(R, loc)
     return quat
 
 
-def forward_kinematics(quat, root_pos, offsets):
+def forward_kinematics(quat, root_pos, offsets, sk=T2M):
     T, J, _ = quat.shape
     out = np.zeros((T, J, 3))
     out[:, 0] = root_pos
-    for chain in T2M_CHAINS:
+    for chain in sk.chains:
         R = quat[:, 0]
         for a, b in zip(chain[:-1], chain[1:]):
             R = qmul(R, quat[:, b])
@@ -162,47 +171,52 @@ def forward_kinematics(quat, root_pos, offsets):
     return out
 
 
-def skeleton_offsets(frame):
+def skeleton_offsets(frame, sk=T2M):
     """HumanML3D's offsets of one (J, 3) frame: raw direction x bone length."""
-    off = T2M_RAW_OFFSETS.copy()
-    for chain in T2M_CHAINS:
+    raw = np.asarray(sk.raw_offsets, np.float64)
+    off = raw.copy()
+    for chain in sk.chains:
         for a, b in zip(chain[:-1], chain[1:]):
-            off[b] = T2M_RAW_OFFSETS[b] * np.linalg.norm(frame[b] - frame[a])
+            off[b] = raw[b] * np.linalg.norm(frame[b] - frame[a])
     return off
 
 
-def uniform_skeleton(p, target_offsets):
-    src = skeleton_offsets(p[0])
+def uniform_skeleton(p, target_offsets, sk=T2M):
+    src = skeleton_offsets(p[0], sk)
     tgt = np.asarray(target_offsets, np.float64)
-    scale = (np.abs(tgt[LEG[0]]).max() + np.abs(tgt[LEG[1]]).max()) / \
-            (np.abs(src[LEG[0]]).max() + np.abs(src[LEG[1]]).max())
-    quat = inverse_kinematics(p, smooth=False)
-    return forward_kinematics(quat, p[:, 0] * scale, tgt)
+    leg = sk.leg
+    scale = (np.abs(tgt[leg[0]]).max() + np.abs(tgt[leg[1]]).max()) / \
+            (np.abs(src[leg[0]]).max() + np.abs(src[leg[1]]).max())
+    quat = inverse_kinematics(p, smooth=False, sk=sk)
+    return forward_kinematics(quat, p[:, 0] * scale, tgt, sk)
 
 
-def normalise(joints, uniform=False, target_offsets=None):
+def normalise(joints, uniform=False, target_offsets=None, sk=T2M):
     """Steps 1-4: [uniform skeleton], floor, origin, initial facing +Z. Returns float64 (T, J, 3)."""
     p = np.asarray(joints, dtype=np.float32).astype(np.float64)
     if uniform:
-        p = uniform_skeleton(p, target_offsets)
+        p = uniform_skeleton(p, target_offsets, sk)
     p = p.copy()
     p[..., 1] -= p[..., 1].min()
     p = p - p[0, 0] * np.array([1.0, 0.0, 1.0])
-    f0 = _forward(p[:1], face="initial")[0]
+    f0 = _forward(p[:1], face="initial", sk=sk)[0]
     f0 /= np.linalg.norm(f0)
     return qrot(qbetween(f0, np.array([0.0, 0.0, 1.0])), p)
 
 
-def features_from_joints(joints, feet_threshold=0.002, smooth_forward=True, sigma=20.0,
-                         uniform=False, target_offsets=None, face="published", root_sign_fix=True):
-    """(T, 22, 3) joints -> (T-1, 263) float32 features."""
-    p = normalise(joints, uniform, target_offsets)
+def features_from_joints(joints, feet_threshold=None, smooth_forward=True, sigma=20.0,
+                         uniform=False, target_offsets=None, face="published", root_sign_fix=True, sk=T2M):
+    """(T, J, 3) joints -> (T-1, 12 J - 1) float32 features (T2M: 22 -> 263; KIT: 21 -> 251).
+    feet_threshold None: the skeleton's (0.002 T2M, 0.05 KIT)."""
+    if feet_threshold is None:
+        feet_threshold = sk.feet_threshold
+    p = normalise(joints, uniform, target_offsets, sk)
     T, J, _ = p.shape
     d = p[1:] - p[:-1]
     sq = (d * d).sum(-1)
-    contacts = (sq[:, LEFT_FOOT + RIGHT_FOOT] < feet_threshold).astype(np.float64)
+    contacts = (sq[:, list(sk.left_foot) + list(sk.right_foot)] < feet_threshold).astype(np.float64)
 
-    quat = inverse_kinematics(p, smooth=smooth_forward, sigma=sigma, face=face)
+    quat = inverse_kinematics(p, smooth=smooth_forward, sigma=sigma, face=face, sk=sk)
     r = quat[:, 0]
     m = qmatrix(quat[:, 1:])                                  # (T, J-1, 3, 3)
     rot6d = np.concatenate([m[..., :, 0], m[..., :, 1]], -1).reshape(T, -1)

@@ -11,8 +11,8 @@ GEOMETRIC_DIM = 54
 
 def _as64(joints):
     j = np.asarray(joints, dtype=np.float32).astype(np.float64)
-    if j.ndim != 3 or j.shape[1:] != (22, 3) or j.shape[0] < 3:
-        raise ValueError("joints must be (L>=3, 22, 3)")
+    if j.ndim != 3 or j.shape[1:] not in ((22, 3), (21, 3)) or j.shape[0] < 3:
+        raise ValueError("joints must be (L>=3, 22, 3) or KIT-ML's (L>=3, 21, 3)")
     return j
 
 
@@ -33,9 +33,12 @@ def _angle(a, b):
 
 def geometric_features(joints, fps=20.0):
     j = _as64(joints)
+    floor = j[..., 1].min()  # over every joint of the skeleton
+    if j.shape[1] == 21:  # KIT-ML: its named joints moved to the SMPL indices the relations use
+        from reference import kit_ml
+        j = kit_ml.as_smpl_slots(j)
     fps = float(np.float32(fps))
     L = j.shape[0]
-    floor = j[..., 1].min()
     y = j[..., 1]
 
     across = (j[:, 2] - j[:, 1]) + (j[:, 17] - j[:, 16])

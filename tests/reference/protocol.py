@@ -123,8 +123,9 @@ class LearnedTwin:
     def features(self, s):
         key = id(s)
         if key not in self.cache:
-            from reference import humanml3d
-            self.cache[key] = [(humanml3d.features_from_joints(s["joints"][i, :n]) - self.mean) / self.std
+            from reference import humanml3d, kit_ml
+            sk = kit_ml.KIT if s["joints"].shape[2] == kit_ml.JOINTS else humanml3d.T2M
+            self.cache[key] = [(humanml3d.features_from_joints(s["joints"][i, :n], sk=sk) - self.mean) / self.std
                                for i, n in enumerate(s["lengths"])]
         return self.cache[key]
 
