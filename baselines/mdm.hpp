@@ -14,7 +14,9 @@
 // The set: joints (N, T, 22, 3) with joints[i, t, j, c] = motion[i, j, c, t], lengths, texts, fps 20,
 // and group = the sample index when num_repetitions > 1 (the repetitions of one prompt, for
 // `score --mm`). Frames past a motion's length are kept as MDM wrote them (non-finite values there
-// become 0). KIT runs (21 joints) are not read here.
+// become 0). KIT-ML runs
+// (sample/generate.py with --dataset kit: n_joints 21, fps 12.5) store (N, 21, 3, T) in KIT-ML's
+// millimetre-scale units; they become a skeleton 'kit' set at 12.5 fps.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -25,7 +27,7 @@
 namespace unihm::baselines {
 
 struct MdmResults {
-  NpyArray motion;                  // (N, 22, 3, T)
+  NpyArray motion;                  // (N, 22, 3, T), KIT-ML (N, 21, 3, T)
   std::vector<std::vector<std::string>> text;  // N captions, or N lists of segment prompts (DiP); empty: none
   NpyArray lengths;                 // (N,)
   std::int64_t num_samples = 0;

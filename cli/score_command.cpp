@@ -6,6 +6,7 @@
 
 #include "cli/command_line.hpp"
 #include "cli/commands.hpp"
+#include "evaluator/dataset_defaults.hpp"
 #include "cli/progress.hpp"
 #include "cli/report_output.hpp"
 #include "io/input_error.hpp"
@@ -105,7 +106,9 @@ void add_protocol_options(CLI::App* cmd, ScoreOptions& o) {
                   "them (README: 'Replaying a reference run')");
   cmd->add_option("--dump-draws", o.dump_draws, "write every choice this run made to this .npz (replay format)");
   cmd->add_flag("--no-crops", o.no_crops, "embed whole motions instead of the protocol's random crops");
-  cmd->add_option("--dataset", o.dataset, "dataset label for the results file");
+  cmd->add_option("--dataset", o.dataset,
+                  "dataset label for the results file; 'kit' (KIT-ML: 21 joints, 12.5 fps, the 251-d KIT evaluator) "
+                  "and 'humanml3d' also check every set's skeleton (a KIT-ML ground truth implies kit)");
   cmd->add_option("--commit", o.commit, "git commit of the scored model, recorded in the results");
   cmd->add_option("--out", o.out, "results JSON to write (written only when scoring succeeds)");
   cmd->add_option("--decimals", o.decimals, "decimals in the terminal table")->capture_default_str();
@@ -181,6 +184,7 @@ std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o) {
   in->settings = o.protocol;
   in->settings.random_crops = !o.no_crops;
   apply_driver_preset(o.driver, in->settings);
+  in->labels.dataset = apply_dataset(o.dataset, in->gt, in->models, in->settings);
   for (auto& w : check_set_sizes(in->gt, in->models, *in->extractor, in->settings)) in->warnings.push_back(std::move(w));
   record_provenance(in->labels, o.features, *in->extractor, in->gt, in->models,
                     make_invocation("command line", process_argv()));
