@@ -6,6 +6,7 @@
 
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
+#include "bindings/protocol_settings.hpp"
 #include "io/motion_set.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
@@ -84,15 +85,8 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
         labels.is_none() ? "model " + std::to_string(i) : py::list(labels)[i].cast<std::string>();
     models.push_back({label, &gens[i], has_mm ? &mms[i] : nullptr});
   }
-  ProtocolSettings s;
-  s.replications = replications;
-  s.seed = seed;
-  s.batch_size = batch_size;
-  s.diversity_times = diversity_times;
-  s.multimodality_times = multimodality_times;
-  s.random_crops = random_crops;
-  s.max_generated = max_generated;
-  apply_driver_preset(driver, s);
+  const ProtocolSettings s = protocol_settings(replications, seed, batch_size, diversity_times, multimodality_times,
+                                               random_crops, max_generated, driver);
   std::vector<std::string> shard_files;
   if (!shards.is_none())
     for (const auto& p : shards) shard_files.push_back(py::str(py::module_::import("os").attr("fspath")(p)));

@@ -11,6 +11,7 @@ void bind_humanml3d(pybind11::module_& m);  // bind_humanml3d.cpp
 void bind_evaluator(pybind11::module_& m);  // bind_evaluator.cpp
 void bind_text(pybind11::module_& m);      // bind_text.cpp
 void bind_protocol(pybind11::module_& m);  // bind_protocol.cpp
+void bind_evaluator_api(pybind11::module_& m);  // bind_evaluator_api.cpp: Evaluator
 void bind_reports(pybind11::module_& m);   // bind_reports.cpp
 void bind_history(pybind11::module_& m);   // bind_history.cpp
 void bind_baselines(pybind11::module_& m); // bind_baselines.cpp

@@ -1,8 +1,10 @@
 // The Python module unihm_eval: numpy in and out, the same names as the C++ core.
 #include "bindings/bindings.hpp"
+#include "bindings/module_overview.hpp"
 
 PYBIND11_MODULE(unihm_eval, m) {
-  m.doc() = "unihm-eval: human motion generation metrics with the community's definitions";
+  m.doc() = unihm::bindings::kModuleOverview;
+  m.attr("builtin_sampler_weights") = UNIHM_EMBEDDED_SAMPLER;
   m.attr("__version__") = UNIHM_VERSION;
   unihm::bindings::bind_metrics(m);
   unihm::bindings::bind_io(m);
@@ -11,6 +13,7 @@ PYBIND11_MODULE(unihm_eval, m) {
   unihm::bindings::bind_evaluator(m);
   unihm::bindings::bind_text(m);
   unihm::bindings::bind_protocol(m);
+  unihm::bindings::bind_evaluator_api(m);
   unihm::bindings::bind_reports(m);
   unihm::bindings::bind_history(m);
   unihm::bindings::bind_baselines(m);

@@ -16,5 +16,7 @@ void add_track_command(CLI::App& app, Action& action);    // track_command.cpp
 void add_report_command(CLI::App& app, Action& action);   // report_command.cpp
 void add_merge_command(CLI::App& app, Action& action);    // merge_command.cpp
 void add_sample_command(CLI::App& app, Action& action);   // sample_command.cpp
+void add_view_command(CLI::App& app, Action& action);     // view_command.cpp
+void add_render_command(CLI::App& app, Action& action);   // render_command.cpp
 
 }  // namespace unihm::cli

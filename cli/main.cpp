@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   unihm::cli::add_report_command(app, action);
   unihm::cli::add_merge_command(app, action);
   unihm::cli::add_sample_command(app, action);
+  unihm::cli::add_view_command(app, action);
+  unihm::cli::add_render_command(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

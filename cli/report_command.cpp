@@ -7,6 +7,7 @@
 #include "reports/html_report.hpp"
 #include "io/text_file.hpp"
 #include "reports/results_reader.hpp"
+#include "reports/sample_gallery.hpp"
 
 namespace unihm::cli {
 
@@ -15,6 +16,7 @@ struct ReportCommandOptions {
   std::vector<std::string> results;
   std::string out, title = "unihm-eval report", history, metric = "fid";
   int decimals = 3;
+  int samples = 0;  // --samples K: K animated motions per row (the viewer's script joins the page)
 };
 
 // The metric over commits from a `track` database, as the report's History section.
@@ -30,7 +32,9 @@ int run_report(const ReportCommandOptions& o) {
   r.decimals = o.decimals;
   attach_history(o, r);
   const auto files = load_results_files(o.results);
-  const std::string html = render_html_report(files, r);  // every check happens before anything is written
+  std::string html = render_html_report(files, r);  // every check happens before anything is written
+  if (o.samples < 0) throw InputError("", "--samples", "must be >= 0");
+  if (o.samples > 0) html = insert_before_body_end(html, sample_gallery_html(o.results, o.samples));
   write_text_atomically(o.out, html);
   return 0;
 }
@@ -51,6 +55,7 @@ void add_report_command(CLI::App& app, Action& action) {
   cmd->add_option("--decimals", o->decimals, "decimals of means and CIs (0..9)")->capture_default_str();
   cmd->add_option("--history", o->history, "history database (`unihm-eval track`) to plot a metric over commits");
   cmd->add_option("--metric", o->metric, "metric of the history plot")->capture_default_str();
+  cmd->add_option("--samples", o->samples, "animate the first K motions of every row (adds the viewer's JavaScript)");
   cmd->callback([o, &action] { action = [o] { return run_report(*o); }; });
 }
 

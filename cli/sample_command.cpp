@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <iostream>
 #include <filesystem>
 #include <optional>
 #include <unistd.h>
@@ -24,8 +26,9 @@ namespace fs = std::filesystem;
 
 struct SampleCliOptions {
   std::string weights, texts, scene, object, waypoints, out, bpe;
+  std::vector<std::string> text;  // inline prompts (--text), after the file's
   std::uint64_t seed = 0;
-  int frames = 196, top_k = 0, threads = 0;
+  int frames = 196, top_k = 0, threads = 0, repeats = 1;
   std::optional<float> guidance, temperature;
   bool greedy = false, top_k_given = false;
 };
@@ -59,6 +62,44 @@ std::vector<SampleRequest> build_requests(const SampleCliOptions& o, const Sampl
   return reqs;
 }
 
+// The built-in text-to-motion checkpoint (the source tree's; UNIHM_EMBEDDED_SAMPLER overrides).
+std::string default_weights() {
+  if (const char* env = std::getenv("UNIHM_EMBEDDED_SAMPLER")) return env;
+  return UNIHM_EMBEDDED_SAMPLER;
+}
+
+// Prompts from --texts (a file, or '-' for standard input) then every --text, each --repeats times.
+std::vector<PromptSpec> gather_prompts(const SampleCliOptions& o, int max_frames) {
+  if (o.texts.empty() && o.text.empty())
+    throw InputError("", "--text", "give prompts with --text \"...\" (repeatable) or --texts FILE (or - for stdin)");
+  if (o.repeats < 1) throw InputError("", "--repeats", "must be at least 1");
+  std::vector<PromptSpec> prompts;
+  if (o.texts == "-") prompts = read_prompts(std::cin, "<stdin>", o.frames, max_frames);
+  else if (!o.texts.empty()) prompts = read_prompts(o.texts, o.frames, max_frames);
+  if (o.frames < 1 || o.frames > max_frames)
+    throw InputError("", "--frames", fmt::format("{} is outside [1, {}] (the checkpoint's sampler.max_frames)", o.frames, max_frames));
+  for (const auto& t : o.text) {
+    if (t.find_first_not_of(" \t") == std::string::npos) throw InputError("", "--text", "an empty prompt");
+    prompts.push_back({t, o.frames, 0});
+  }
+  std::vector<PromptSpec> repeated;
+  for (const auto& p : prompts)
+    for (int r = 0; r < o.repeats; ++r) repeated.push_back(p);
+  return repeated;
+}
+
+// One line naming the words the text encoder reads as unknown (they all become the same token).
+void warn_unknown_words(const UniHMModel& m, const std::vector<PromptSpec>& prompts) {
+  std::vector<std::string> unknown;
+  for (const auto& p : prompts)
+    for (const auto& w : m.text->unknown_words(p.text))
+      if (std::find(unknown.begin(), unknown.end(), w) == unknown.end()) unknown.push_back(w);
+  if (unknown.empty()) return;
+  std::string list;
+  for (const auto& w : unknown) list += (list.empty() ? "'" : ", '") + w + "'";
+  fmt::print(stderr, "unihm-eval: warning: the checkpoint's text encoder does not know {} (read as <unk>)\n", list);
+}
+
 int run_sample(const SampleCliOptions& o) {
   if (o.greedy && (o.top_k_given || o.temperature))
     throw InputError("", "--greedy", "conflicts with --top-k / --temperature (those select seeded sampling)");
@@ -66,9 +107,10 @@ int run_sample(const SampleCliOptions& o) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
   check_output_folder(o.out);
   const auto t0 = std::chrono::steady_clock::now();
-  const Sampler sampler = Sampler::load(o.weights, o.bpe);
+  const Sampler sampler = Sampler::load(o.weights.empty() ? default_weights() : o.weights, o.bpe);
   const UniHMModel& m = sampler.model();
-  const std::vector<PromptSpec> prompts = read_prompts(o.texts, o.frames, m.settings.max_frames);
+  const std::vector<PromptSpec> prompts = gather_prompts(o, m.settings.max_frames);
+  warn_unknown_words(m, prompts);
   std::optional<SceneVoxels> scene;
   if (!o.scene.empty()) scene = load_scene_voxels(o.scene);
   SampledSetInfo info;
@@ -93,14 +135,16 @@ int run_sample(const SampleCliOptions& o) {
     try {
       r = sampler.sample_many(batch, opt);
     } catch (const std::invalid_argument& e) {
-      throw InputError(o.texts, fmt::format("line {}", prompts[start].line), e.what());
+      throw InputError(prompts[start].line > 0 ? o.texts : "--text", fmt::format("line {}", prompts[start].line), e.what());
     }
     for (auto& x : r) results.push_back(std::move(x));
     bar.update(static_cast<int>(results.size()), static_cast<int>(reqs.size()), "sampling");
   }
   std::vector<std::string> texts;
   for (const auto& p : prompts) texts.push_back(p.text);
-  const MotionSet set = motion_set_from_samples(results, texts, m, info);
+  MotionSet set = motion_set_from_samples(results, texts, m, info);
+  if (o.repeats > 1)  // repeated generations: `group` names the prompt, so the set feeds score --mm
+    for (std::int64_t i = 0; i < set.num_motions; ++i) set.group.push_back(i / o.repeats);
   save_motion_set(o.out, set);
 
   SampleTiming sum;
@@ -126,8 +170,20 @@ void add_sample_command(CLI::App& app, Action& action) {
       "Generate motions with the built-in UniHM sampler (CPU) and write them as a motion set .npz.\n"
       "Prompts file: one prompt per line ('#' comments and blank lines skipped); a line '<frames>|<text>' "
       "sets that prompt's length, others use --frames.");
-  cmd->add_option("--weights", o->weights, "UniHM weight file (.safetensors)")->required();
-  cmd->add_option("--texts", o->texts, "prompts file, one per line")->required();
+  cmd->footer(
+      "Examples:\n"
+      "  unihm-eval sample --text \"a person walks forward\" --text \"a person jumps\" --out gen.npz\n"
+      "  unihm-eval sample --texts prompts.txt --frames 120 --seed 3 --out gen.npz\n"
+      "  cat prompts.txt | unihm-eval sample --texts - --out gen.npz\n"
+      "  unihm-eval sample --texts prompts.txt --repeats 30 --top-k 8 --out mm.npz   # for score --mm\n"
+      "  unihm-eval view gen.npz --out view.html                                     # look at them\n\n"
+      "Without --weights the built-in text-to-motion checkpoint is used (trained on the embedded synthetic\n"
+      "benchmark: it knows that benchmark's words; others are named in a warning). --repeats R samples each\n"
+      "prompt R times (sample indices differ, so does the noise) and writes `group` (the prompt's index).");
+  cmd->add_option("--weights", o->weights, "UniHM weight file (.safetensors; default: the built-in text-to-motion checkpoint)");
+  cmd->add_option("--texts", o->texts, "prompts file, one per line ('-': standard input)");
+  cmd->add_option("--text", o->text, "a prompt (repeatable; after --texts' prompts)");
+  cmd->add_option("--repeats", o->repeats, "samples per prompt; > 1 writes `group` for multimodality")->capture_default_str();
   cmd->add_option("--out", o->out, "output motion set (.npz)")->required();
   cmd->add_option("--seed", o->seed, "random seed (noise and token draws), default 0");
   cmd->add_option("--frames", o->frames, "frames per motion when a line gives none (default 196)");

@@ -12,6 +12,10 @@ std::vector<std::string> chosen_captions(const MotionSet& texts_of, const std::v
   return out;
 }
 
+GaussianStats PassEmbeddings::stats(const MotionSet& set, int rep, std::uint64_t pass, const RowMatrixF* embedded) {
+  return gaussian_stats(embedded ? *embedded : motions(set, rep, pass));
+}
+
 std::vector<Crop> ComputedEmbeddings::crops(const MotionSet& set, int rep, std::uint64_t pass) {
   const auto lengths = fx_.embeddable_lengths(set);
   return settings_.random_crops ? draws_.crops(lengths, rep, pass, settings_.crop_unit, fx_.min_frames())

@@ -6,6 +6,7 @@
 
 #include "evaluator/features/feature_extractor.hpp"
 #include "evaluator/protocol_draws.hpp"
+#include "metrics/fid.hpp"
 
 namespace unihm {
 
@@ -18,6 +19,9 @@ class PassEmbeddings {
   virtual RowMatrixF motions(const MotionSet& set, int rep, std::uint64_t pass) = 0;
   // Embeddings of the captions of `texts_of` chosen by the draw of `pass`.
   virtual RowMatrixF texts(const MotionSet& texts_of, int rep, std::uint64_t pass) = 0;
+  // Mean and covariance of motions(set, rep, pass); `embedded` is them when the caller has them
+  // already. A cache of the ground truth (evaluator/reference_embeddings.hpp) answers from memory.
+  virtual GaussianStats stats(const MotionSet& set, int rep, std::uint64_t pass, const RowMatrixF* embedded);
 };
 
 // Captions `choice` of `texts_of`, one per item ("" where none).

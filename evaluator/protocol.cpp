@@ -110,8 +110,7 @@ void score_retrieval(Row& row, const RowMatrixF& emb, const RowMatrixF& text, co
     row.values[fmt::format("r_precision_top{}", k + 1)].push_back(scores.r_precision[k]);
 }
 
-void score_fid(Row& row, const RowMatrixF& emb, const GaussianStats& reference, std::vector<std::string>& warnings) {
-  const GaussianStats stats = gaussian_stats(emb);
+void score_fid(Row& row, const GaussianStats& stats, const GaussianStats& reference, std::vector<std::string>& warnings) {
   FrechetDiagnostics diagnostics;
   row.values["fid"].push_back(frechet_distance(reference.mu, reference.sigma, stats.mu, stats.sigma, &diagnostics));
   if (!diagnostics.warning.empty() && !row.warned_fid) {
@@ -139,7 +138,8 @@ void run_replication(std::vector<Row>& rows, const Replication& r, std::vector<s
   // Paired: the ground-truth row's own pass (1) is the reference; t2m: a separate pass 0.
   std::vector<RowMatrixF> embeddings(rows.size());
   embeddings[0] = r.embeddings.motions(gt, r.rep, 1);
-  const GaussianStats reference = gaussian_stats(paired ? embeddings[0] : r.embeddings.motions(gt, r.rep, 0));
+  const GaussianStats gt_stats = r.embeddings.stats(gt, r.rep, 1, &embeddings[0]);
+  const GaussianStats reference = paired ? gt_stats : r.embeddings.stats(gt, r.rep, 0, nullptr);
   RowMatrixF gt_texts;
   if (texts && !gt.texts.empty()) gt_texts = r.embeddings.texts(gt, r.rep, 1);
   for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -153,7 +153,7 @@ void run_replication(std::vector<Row>& rows, const Replication& r, std::vector<s
         score_retrieval(row, embeddings[k], r.embeddings.texts(*row.motions, r.rep, pass), r);
       }
     }
-    score_fid(row, embeddings[k], reference, warnings);
+    score_fid(row, k == 0 ? gt_stats : gaussian_stats(embeddings[k]), reference, warnings);
   }
   for (std::size_t k = 0; k < rows.size(); ++k)
     if (rows[k].diversity_times > 0) {

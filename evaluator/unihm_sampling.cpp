@@ -36,6 +36,10 @@ bool all_digits(const std::string& s) {
 std::vector<PromptSpec> read_prompts(const std::string& path, int default_frames, int max_frames) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the prompts file");
+  return read_prompts(in, path, default_frames, max_frames);
+}
+
+std::vector<PromptSpec> read_prompts(std::istream& in, const std::string& path, int default_frames, int max_frames) {
   std::vector<PromptSpec> prompts;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {

@@ -16,6 +16,7 @@
 // when an object was given; scene_name when a scene was given; fps = sampler.fps; texts = prompts.
 // Motions shorter than the longest are padded with their last frame (lengths tell the truth).
 #include <cstdint>
+#include <istream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,6 +35,8 @@ struct PromptSpec {
 
 // Throws InputError (file, "line N", problem): unreadable file, no prompts, a bad frame count.
 std::vector<PromptSpec> read_prompts(const std::string& path, int default_frames, int max_frames);
+// The same from a stream (e.g. standard input); `label` names it in errors.
+std::vector<PromptSpec> read_prompts(std::istream& in, const std::string& label, int default_frames, int max_frames);
 
 // Waypoints per prompt (world units) from a .npy; checks every shape against the sampler.
 // Throws InputError naming the file and the expected shape.

@@ -51,14 +51,12 @@ BuiltinTextEncoder BuiltinTextEncoder::load(const SafetensorsFile& file) {
   return e;
 }
 
-std::vector<int> BuiltinTextEncoder::tokenize(const std::string& text) const {
-  std::vector<int> ids{kCls};
+// The words the encoder reads: lowercased maximal runs of word bytes, at most max_words.
+std::vector<std::string> BuiltinTextEncoder::words(const std::string& text) const {
+  std::vector<std::string> out;
   std::string word;
   auto flush = [&] {
-    if (!word.empty() && static_cast<int>(ids.size()) <= max_words_) {
-      const auto it = vocab_.find(word);
-      ids.push_back(it == vocab_.end() ? kUnk : it->second);
-    }
+    if (!word.empty() && static_cast<int>(out.size()) < max_words_) out.push_back(word);
     word.clear();
   };
   for (char ch : text) {
@@ -68,7 +66,23 @@ std::vector<int> BuiltinTextEncoder::tokenize(const std::string& text) const {
     else flush();
   }
   flush();
+  return out;
+}
+
+std::vector<int> BuiltinTextEncoder::tokenize(const std::string& text) const {
+  std::vector<int> ids{kCls};
+  for (const auto& w : words(text)) {
+    const auto it = vocab_.find(w);
+    ids.push_back(it == vocab_.end() ? kUnk : it->second);
+  }
   return ids;
+}
+
+std::vector<std::string> BuiltinTextEncoder::unknown_words(const std::string& text) const {
+  std::vector<std::string> out;
+  for (const auto& w : words(text))
+    if (vocab_.find(w) == vocab_.end()) out.push_back(w);
+  return out;
 }
 
 Eigen::RowVectorXf BuiltinTextEncoder::encode(const std::string& text) const {

@@ -29,9 +29,11 @@ class BuiltinTextEncoder : public TextEncoder {
   int width() const { return static_cast<int>(token_embedding_.cols()); }
   int max_words() const { return max_words_; }
   std::vector<int> tokenize(const std::string& text) const;  // <cls> + word ids
+  std::vector<std::string> unknown_words(const std::string& text) const override;
   Eigen::RowVectorXf encode(const std::string& text) const override;
 
  private:
+  std::vector<std::string> words(const std::string& text) const;
   struct Block {
     nn::LayerNorm ln_1, ln_2;
     nn::MultiHeadAttention attn;

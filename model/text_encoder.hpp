@@ -19,6 +19,8 @@ class TextEncoder {
   virtual Eigen::RowVectorXf encode(const std::string& text) const = 0;
   // (n, dim); the default runs encode() per caption in parallel (each row independent).
   virtual RowMatrixF encode_batch(const std::vector<std::string>& texts) const;
+  // Words of `text` the encoder reads as unknown (a word vocabulary's <unk>); none for byte-level BPE.
+  virtual std::vector<std::string> unknown_words(const std::string& text) const { return {}; }
 };
 
 // "text.encoder" = "clip" (needs `bpe_path`, CLIP's merges file) or "builtin" ("" is fine). Without
