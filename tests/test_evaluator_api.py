@@ -18,7 +18,9 @@ def sets():
     b = ue.make_synthetic_benchmark(train_motions=64, test_motions=224, seed=11)
     test = b["test"]
     gt = {k: v[:128] if isinstance(v, np.ndarray) and v.ndim > 0 else v for k, v in test.items()}
-    gen = {k: v[128:224] if isinstance(v, np.ndarray) and v.ndim > 0 else v for k, v in test.items()}
+    # what update() receives: joints, lengths, captions (no precomputed features)
+    gen = {k: test[k][128:224] for k in ("joints", "lengths", "texts")}
+    gen["fps"] = test["fps"]
     rng = np.random.default_rng(0)
     gen["joints"] = (gen["joints"] + rng.normal(0, 0.01, gen["joints"].shape)).astype(np.float32)
     return gt, gen
@@ -56,7 +58,8 @@ def test_compute_equals_score_bit_for_bit(sets, features):
 
 def test_paired_driver_and_another_seed(sets):
     gt, gen = sets
-    gen_paired = dict(gt, joints=(gt["joints"] + 0.01).astype(np.float32))  # item i made from caption i
+    gen_paired = {k: gt[k] for k in ("lengths", "texts", "fps")}  # item i made from caption i
+    gen_paired["joints"] = (gt["joints"] + 0.01).astype(np.float32)
     ev = ue.Evaluator(gt, features="embedded")
     ev.update(gen_paired["joints"], gen_paired["lengths"], texts=gen_paired["texts"])
     for seed in (7, 8):
@@ -132,7 +135,7 @@ def test_embed_motions_and_texts_follow_the_documented_steps(sets):
     net = ue.T2MEvaluator(str(EMBEDDED))
     joints, lengths = gen["joints"][:12], gen["lengths"][:12]
     got = ev.embed_motions(joints, lengths)
-    feats = ue.features_from_joints(joints, lengths)          # (N, T - 1, 263)
+    feats = ue.features_from_joints(joints, lengths=lengths)  # (N, T - 1, 263)
     x = ((feats - net.mean) / net.std).astype(np.float32)
     crop = 4 * ((lengths - 1) // 4)                           # whole motion, a multiple of 4 frames
     want = net.motion_embeddings(x, crop)
