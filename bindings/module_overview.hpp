@@ -33,7 +33,7 @@ files
 >>> import os, tempfile
 >>> gt = ue.make_synthetic_benchmark(train_motions=16, test_motions=64)["test"]
 >>> path = os.path.join(tempfile.mkdtemp(), "gt.npz")
->>> ue.save_motion_set(path, gt)
+>>> ue.save_motion_set(path, **gt)
 >>> ue.load_motion_set(path)["joints"].shape[2:]
 (22, 3)
 

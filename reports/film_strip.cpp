@@ -76,7 +76,7 @@ void draw_pose(Canvas& g, const ViewedMotion& m, std::int64_t f, Camera cam, int
   auto at = [&](int j) { return cam(p[3 * j], p[3 * j + 1], p[3 * j + 2]); };
   for (int j = 1; j < std::min(m.num_joints, kNumJoints); ++j) {
     const Rgb colour = kSpine[j] ? Rgb{68, 68, 68} : kLeft[j] ? Rgb{59, 111, 182} : Rgb{192, 57, 43};
-    g.line(at(kParents[j]), at(j), std::max(1.0, size / 160.0), colour, x0, y0, x1, y1);
+    g.line(at(kParents[j]), at(j), std::max(1.2, size / 120.0), colour, x0, y0, x1, y1);
   }
   const auto head = at(15);
   g.disc(head[0], head[1], std::max(2.5, size / 60.0), {68, 68, 68}, x0, y0, x1, y1);

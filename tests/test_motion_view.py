@@ -21,9 +21,9 @@ def run(cli, *args):
 def sets(tmp_path_factory):
     d = tmp_path_factory.mktemp("view")
     test = ue.make_synthetic_benchmark(train_motions=16, test_motions=12, seed=3)["test"]
-    ue.save_motion_set(str(d / "gen.npz"), test)
+    ue.save_motion_set(str(d / "gen.npz"), **test)
     other = dict(test, joints=(test["joints"] + np.array([0.3, 0, 0], np.float32)).astype(np.float32))
-    ue.save_motion_set(str(d / "other.npz"), other)
+    ue.save_motion_set(str(d / "other.npz"), **other)
     # a set with an object and a scene, in folders beside it
     n, t = 2, 40
     joints = np.repeat(test["joints"][:n, :1], t, axis=1).copy()
@@ -45,7 +45,7 @@ def sets(tmp_path_factory):
     grid[30:34, 0:8, 10:30] = True  # a wall
     np.save(d / "scenes" / "room.npy", grid)
     (d / "scenes" / "room.json").write_text('{"min": [-2, 0, -2], "voxel_size": 0.1}')
-    ue.save_motion_set(str(d / "hoi.npz"), hoi)
+    ue.save_motion_set(str(d / "hoi.npz"), **hoi)
     return d, test
 
 
@@ -123,11 +123,11 @@ def test_view_rejects_a_missing_item(cli, sets, tmp_path):
 def test_render_writes_a_film_strip(cli, sets, tmp_path):
     d, _ = sets
     out = tmp_path / "strip.png"
-    r = run(cli, "render", d / "gen.npz", "--index", 1, 2, "--frames", 5, "--cell", 120, "--out", out)
+    r = run(cli, "render", d / "gen.npz", "--index", 1, 2, "--frames", 5, "--cell", 160, "--out", out)
     assert r.returncode == 0, r.stderr
     px = read_png(out)[..., :3].astype(np.int32)
-    assert px.shape == (240, 600, 3)
-    cells = [px[0:120, 120 * c:120 * (c + 1)] for c in range(5)]
+    assert px.shape == (320, 800, 3)
+    cells = [px[0:160, 160 * c:160 * (c + 1)] for c in range(5)]
     for c in cells:
         assert np.all(np.abs(c - [0x3b, 0x6f, 0xb6]) < 10, axis=-1).sum() > 10  # a figure in every cell
     assert np.any(cells[0] != cells[4])  # first and last pose differ
