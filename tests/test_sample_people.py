@@ -47,7 +47,7 @@ def test_repeats_write_group_and_feed_multimodality(cli, tmp_path):
     assert not np.array_equal(s["joints"][0], s["joints"][1])  # repeats are different samples
     res = tmp_path / "r.json"
     r = run(cli, "score", "--gt", mm, "--gen", mm, "--mm", mm, "--features", "kinetic", "--replications", 2,
-            "--multimodality-times", 2, "--diversity-times", 3, "--batch-size", 4, "--out", res, "--quiet")
+            "--mm-times", 2, "--diversity-times", 3, "--batch-size", 4, "--out", res, "--quiet")
     assert r.returncode == 0, r.stderr
     row = json.loads(res.read_text())["rows"][1]["metrics"]
     assert row["multimodality"]["mean"] > 0
