@@ -1,9 +1,21 @@
 // The Python module unihm_eval: numpy in and out, the same names as the C++ core.
 #include "bindings/bindings.hpp"
 
+#include <omp.h>
+
+#include <Eigen/Core>
+#include <string>
+
 PYBIND11_MODULE(unihm_eval, m) {
   m.doc() = "unihm-eval: human motion generation metrics with the community's definitions";
   m.attr("__version__") = UNIHM_VERSION;
+  // What the speed scripts print as this side's kernels (scripts/bench_peers.py).
+  pybind11::dict build;
+  build["eigen"] = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) + "." +
+                   std::to_string(EIGEN_MINOR_VERSION);
+  build["simd"] = Eigen::SimdInstructionSetsInUse();
+  build["openmp_max_threads"] = omp_get_max_threads();
+  m.attr("__build__") = build;
   unihm::bindings::bind_metrics(m);
   unihm::bindings::bind_io(m);
   unihm::bindings::bind_features(m);

@@ -7,8 +7,13 @@ tower (12 x 512, vocab 49408; a synthetic BPE merges file trained on a few capti
 with --text builtin, the small built-in encoder. Then samples `--repeats` times (196 frames, greedy) with
 unihm_eval.Sampler and with model/reference/unihm.py in eval mode under torch.no_grad, and prints the median
 ms per sample with the breakdown (text, backbone, denoiser, decoder) and the ratio.
-Threads: OMP_NUM_THREADS=n for the C++ (the script re-executes itself to set it before the import) and
-torch.set_num_threads(n).
+Threads: OMP_NUM_THREADS=n for the C++ (the script re-executes itself to set it before the import). The
+twin runs as its users run it (scripts/bench_peers.py): PyTorch on OpenBLAS, OPENBLAS_CORETYPE /
+OPENBLAS_L2_SIZE removed for this process, timed in each thread configuration (torch n or 1 threads,
+BLAS n or 1 threads); the fastest is compared, and named. No ratio is printed against netlib BLAS.
+It also prints the bytes of weight matrices one sample must read (from the file's tensor sizes and
+the sampler's pass counts: a lower bound of its memory traffic) and the machine's memory bandwidth
+(build/unihm_bench --benchmark_filter=StreamTriad at n threads), so the distance to the limit shows.
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --threads 2
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --threads 2 --half   (matrices stored as float16)
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --write-weights /tmp/paper.safetensors  (for bench_sampler)
@@ -72,9 +77,9 @@ def main():
                     help="store the random matrices as float16 (both sides then compute with those values; the C++ "
                          "products read the 16-bit weights, half the bytes)")
     args = ap.parse_args()
-    if os.environ.get("OMP_NUM_THREADS") != str(args.threads):
-        os.environ["OMP_NUM_THREADS"] = str(args.threads)
-        os.execv(sys.executable, [sys.executable] + sys.argv)
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bench_peers
+    bench_peers.reexec_fair(args.threads)  # before numpy and torch are imported
 
     import torch
     torch.set_num_threads(args.threads)
@@ -99,6 +104,10 @@ def main():
     import unihm_eval as ue
     from model.reference.unihm import UniHM
 
+    print(bench_peers.describe(ue), flush=True)
+    problem = bench_peers.peer_blas_problem()
+    if problem:
+        print(f"NOTE: {problem}", flush=True)
     sampler = ue.Sampler(path, bpe)
     model = UniHM.from_file(path, bpe_path=bpe)
     keys = ("text", "backbone", "denoiser", "decoder")
@@ -123,15 +132,66 @@ def main():
             tm = {}
             model.sample(text, frames=args.frames, seed=s, timing=tm)
             return tm
-        timed("PyTorch twin (eval, no_grad)", torch_once)
+        for torch_n, blas_n in bench_peers.torch_configurations(args.threads):
+            with bench_peers.torch_threads(torch, torch_n, blas_n):
+                timed(f"twin, {bench_peers.config_name(torch_n, blas_n)}", torch_once)
     print(f"\n{args.frames} frames, guidance 2.5 (batch of 2), 20 DDIM steps, {args.threads} thread(s), "
           f"median of {args.repeats}:")
-    print(f"{'':32s} {'total ms':>9s} " + " ".join(f"{k:>9s}" for k in keys))
+    print(f"{'':36s} {'total ms':>9s} " + " ".join(f"{k:>9s}" for k in keys))
     for name, (wall, parts) in rows.items():
-        print(f"{name:32s} {wall:9.1f} " + " ".join(f"{parts[k]:9.1f}" for k in keys))
-    if len(rows) == 2:
-        (c, _), (t, _) = rows.values()
-        print(f"speed-up C++ vs twin: {t / c:.1f}x")
+        print(f"{name:36s} {wall:9.1f} " + " ".join(f"{parts[k]:9.1f}" for k in keys))
+    ours = rows.pop("C++ (unihm_eval.Sampler)")[0]
+    if rows:
+        best = min(rows, key=lambda k: rows[k][0])
+        print(f"speed-up C++ vs the twin's best configuration ({best}): "
+              f"{bench_peers.ratio_text(rows[best][0], ours, problem)}")
+    bandwidth_report(path, args, ours, build)
+
+
+def weight_bytes(path):
+    """{tensor name: bytes} of the 2-D and larger tensors of a safetensors file (its header only)."""
+    import json
+    import struct
+    with open(path, "rb") as f:
+        header = json.loads(f.read(struct.unpack("<Q", f.read(8))[0]))
+    return {k: v["data_offsets"][1] - v["data_offsets"][0] for k, v in header.items()
+            if k != "__metadata__" and len(v["shape"]) >= 2}
+
+
+def bytes_per_sample(path, frames, fps=30, frames_per_token=4, ddim_steps=20):
+    """Weight bytes one guided sample must read: the text tower once, the backbone's blocks and heads once
+    per push (cond and uncond rows share each read), the token head at each token choice, the denoiser
+    at each DDIM step of each waypoint and chunk, the decoder once. Embedding tables read rows only."""
+    sizes = weight_bytes(path)
+    n_way, n_tok = -(-frames // fps), -(-frames // frames_per_token)
+
+    def total(pred):
+        return sum(b for k, b in sizes.items() if pred(k))
+    text = total(lambda k: k.startswith(("text.", "builtin_text.")) and "embedding" not in k)
+    per_push = total(lambda k: k.startswith("backbone.") and "embedding" not in k and "token_head" not in k)
+    head = total(lambda k: k.startswith("backbone.token_head"))
+    per_step = total(lambda k: k.startswith("denoiser.") and "cond_proj" not in k and "time_" not in k)
+    decoder = total(lambda k: k.startswith("vae.decoder."))
+    pushes = 1 + n_way + n_tok - 1
+    return text + pushes * per_push + n_tok * head + (n_way + n_tok) * ddim_steps * per_step + decoder
+
+
+def bandwidth_report(path, args, ours_ms, build):
+    import json
+    import subprocess
+    need = bytes_per_sample(path, args.frames)
+    line = f"weights read per sample (lower bound): {need / 1e6:.0f} MB"
+    bench = build / "unihm_bench"
+    if bench.exists():
+        out = subprocess.run([str(bench), "--benchmark_filter=StreamTriad", "--benchmark_format=json",
+                              "--benchmark_min_time=0.5"], capture_output=True, text=True, check=True).stdout
+        rate = json.loads(out)["benchmarks"][0]["bytes_per_second"]
+        line += (f"; memory bandwidth (STREAM triad, {args.threads} threads) {rate / 1e9:.1f} GB/s; "
+                 f"bandwidth limit {need / rate * 1e3:.0f} ms per sample; ours {ours_ms:.0f} ms "
+                 f"= {need / rate * 1e3 / ours_ms:.0%} of the limit")
+    else:
+        line += f" ({bench} not built: no bandwidth figure)"
+    print(line)
 
 
 if __name__ == "__main__":

@@ -2,9 +2,14 @@
 """Signed distance: unihm_eval.Mesh against Open3D 0.16's RaycastingScene, one run, same mesh, same
 points, same thread count.
 
-Mesh: a closed 20,480-face icosphere (radius 0.5 m). Points: --points (default 1,257,000 = 120 frames
-x 10,475 SMPL-X vertices, the issue's 1.26 M) at random directions, radius 0.5 +- 0.3 m. Prints the
-median wall time of --repeats runs of each call and the speed ratio of the medians; the two
+Cases (--case, default all), each with --points points (default 1,257,000 = 120 frames x 10,475
+SMPL-X vertices, one body window):
+  icosphere  a closed 20,480-face icosphere (radius 0.5 m), points at random directions, radius 0.5 +- 0.3 m;
+  torus      a closed 20,000-face torus (radii 0.3 / 0.1 m), points uniform in the 1 m cube around it;
+  chair      a non-convex chair (seat and back boxes, four legs and two back posts as cylinders,
+             merged, about 20k faces), points of a 120-frame body window around it (a body-sized
+             Gaussian cloud of 10,475 points drifting across the seat).
+Prints the median wall time of --repeats runs of each call and the speed ratio of the medians; the two
 libraries' runs alternate (ours, theirs, ours, ...) so that load from other processes on a shared
 machine hits both alike:
 
@@ -13,7 +18,9 @@ machine hits both alike:
   (no Open3D equivalent)               Mesh.signed_distance(max_distance=0.05)
 
 Threads: unihm_eval uses OpenMP (OMP_NUM_THREADS is set to --threads before the import); Open3D's
-RaycastingScene calls take nthreads (its own TBB pool), given --threads too.
+RaycastingScene calls take nthreads (its own TBB pool), given --threads too. The process runs without
+OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE (scripts/bench_peers.py), as the other side-by-side scripts do;
+neither timed call uses a BLAS.
 
     /usr/bin/python3 scripts/bench_sdf_vs_open3d.py --build-dir build --threads 2
 
@@ -41,6 +48,7 @@ def parse_args():
     p.add_argument("--points", type=int, default=120 * 10475,
                    help="query points (default 1,257,000: one 120-frame window of 10,475 vertices)")
     p.add_argument("--repeats", type=int, default=5, help="timed runs of each call (median)")
+    p.add_argument("--case", choices=["all", "icosphere", "torus", "chair"], default="all")
     p.add_argument("--no-ray-fix", action="store_true",
                    help="do not preload embree_ray_mask_shim.so (Debian's Open3D then misses every ray)")
     return p.parse_args()
@@ -63,34 +71,70 @@ def median_times(ours, theirs, repeats):
     return statistics.median(t_ours), (statistics.median(t_theirs) if t_theirs else None)
 
 
-def preload_ray_fix(args):
-    """Re-runs this script with the ray-mask fix preloaded, when it is built and not loaded yet."""
+def ray_fix_env(args):
+    """{LD_PRELOAD: ...} with the ray-mask fix, when it is built and wanted; else {}."""
     shim = pathlib.Path(args.build_dir).resolve() / "embree_ray_mask_shim.so"
     loaded = os.environ.get("LD_PRELOAD", "")
     if args.no_ray_fix or shim.name in loaded:
-        return
+        return {}
     if not shim.exists():
         print(f"note: {shim} is not built (it comes with the tests): Open3D may miss every ray", flush=True)
-        return
-    env = dict(os.environ, LD_PRELOAD=f"{shim}:{loaded}" if loaded else str(shim))
-    os.execve(sys.executable, [sys.executable, *sys.argv], env)
+        return {}
+    return {"LD_PRELOAD": f"{shim}:{loaded}" if loaded else str(shim)}
+
+
+def icosphere_case(np, u, g, n):
+    d = g.standard_normal((n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return u.sphere_mesh(0.5, 5), (d * (0.5 + g.uniform(-0.3, 0.3, (n, 1)))).astype(np.float32)
+
+
+def torus_case(np, u, g, n):
+    mesh = u.torus_mesh(0.3, 0.1, 200, 50, [0.0, 0.0, 0.0])  # 2 x 200 x 50 = 20,000 faces
+    return mesh, g.uniform(-0.5, 0.5, (n, 3)).astype(np.float32)
+
+
+def chair_mesh(u):
+    """Seat, back, four legs, two back posts (y up, metres); parts touch, none overlaps another."""
+    legs = [u.cylinder_mesh(0.02, 0.2125, 830, [x, 0.2125, z]) for x in (-0.2, 0.2) for z in (-0.2, 0.2)]
+    posts = [u.cylinder_mesh(0.015, 0.25, 830, [x, 0.725, -0.215]) for x in (-0.2, 0.2)]
+    seat = u.box_mesh([0.46, 0.05, 0.46], [0.0, 0.45, 0.0])
+    back = u.box_mesh([0.36, 0.3, 0.03], [0.0, 0.8, -0.215])
+    return u.merge_meshes([seat, back] + legs + posts)
+
+
+def chair_case(np, u, g, n):
+    """A seated body's window: per frame a Gaussian cloud (10,475 points, body-sized spread) whose
+    centre drifts over the seat; n points in all."""
+    per_frame = 10475
+    frames = -(-n // per_frame)
+    drift = np.linspace(-0.15, 0.15, frames)
+    cloud = g.standard_normal((frames, per_frame, 3)) * np.array([0.18, 0.35, 0.18])
+    cloud += np.stack([drift, np.full(frames, 0.6), 0.5 * drift], axis=1)[:, None, :]
+    return chair_mesh(u), cloud.reshape(-1, 3)[:n].astype(np.float32)
+
+
+CASES = {"icosphere": icosphere_case, "torus": torus_case, "chair": chair_case}
 
 
 def main():
     args = parse_args()
-    preload_ray_fix(args)
-    os.environ["OMP_NUM_THREADS"] = str(args.threads)
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bench_peers
+    bench_peers.reexec_fair(args.threads, ray_fix_env(args))
     sys.path.insert(0, str(pathlib.Path(args.build_dir) / "python"))
     import numpy as np
     import open3d as o3d
     import unihm_eval as u
 
-    mesh = u.sphere_mesh(0.5, 5)
-    g = np.random.default_rng(42)
-    d = g.standard_normal((args.points, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    points = (d * (0.5 + g.uniform(-0.3, 0.3, (args.points, 1)))).astype(np.float32)
+    print(bench_peers.describe(u))
+    names = list(CASES) if args.case == "all" else [args.case]
+    for name in names:
+        mesh, points = CASES[name](np, u, np.random.default_rng(42), args.points)
+        run_case(args, np, o3d, name, mesh, points)
 
+
+def run_case(args, np, o3d, name, mesh, points):
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(o3d.core.Tensor(np.ascontiguousarray(mesh.vertices)),
                         o3d.core.Tensor(np.ascontiguousarray(mesh.faces, np.uint32)))
@@ -110,17 +154,17 @@ def main():
         ("distance", lambda: scene.compute_distance(query, nthreads=args.threads), lambda: mesh.distance(points)),
         ("signed distance, 5 cm cap", None, lambda: mesh.signed_distance(points, max_distance=0.05)),
     ]
-    print(f"mesh: icosphere, {len(mesh.faces)} faces; points: {args.points}; threads: {args.threads} "
+    print(f"\ncase {name}: {len(mesh.faces)} faces; points: {len(points)}; threads: {args.threads} "
           f"(OMP_NUM_THREADS, Open3D nthreads); repeats: {args.repeats} (median)")
     fix = "with the ray-mask fix preloaded" if "embree_ray_mask_shim" in os.environ.get("LD_PRELOAD", "") else "as packaged"
     print(f"open3d {o3d.__version__} ({fix}): rays {'work' if rays_work else 'MISS EVERYTHING (its sign test is free here)'}; "
           f"max | |d_unihm| - |d_open3d| | = {max_diff:.2e} m; inside fraction unihm {np.mean(ours_sd < 0):.3f}, "
           f"open3d {np.mean(theirs_sd < 0):.3f}; signs differing where |d| > 1 mm: {sign_diff}")
-    for name, theirs, ours in runs:
+    for call, theirs, ours in runs:
         t_ours, t_theirs = median_times(ours, theirs, args.repeats)
-        line = f"{name:28s} unihm_eval {t_ours:8.3f} s ({args.points / t_ours / 1e6:6.2f} M points/s)"
+        line = f"{call:28s} unihm_eval {t_ours:8.3f} s ({len(points) / t_ours / 1e6:6.2f} M points/s)"
         if theirs is not None:
-            line += (f" | open3d {t_theirs:8.3f} s ({args.points / t_theirs / 1e6:6.2f} M points/s)"
+            line += (f" | open3d {t_theirs:8.3f} s ({len(points) / t_theirs / 1e6:6.2f} M points/s)"
                      f" | ratio {t_theirs / t_ours:6.1f}x")
         print(line, flush=True)
 

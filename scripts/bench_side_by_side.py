@@ -2,13 +2,16 @@
 """Time the numpy/scipy reference metrics (tests/reference/t2m_metrics.py) and unihm_eval side by side
 on identical synthetic data with the same thread count, and print a table of medians.
 
+The numpy side runs as users run it (scripts/bench_peers.py): on OpenBLAS with --threads threads and
+OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE removed for this process; the BLAS of both sides is printed, and
+no ratio is printed against the netlib reference BLAS.
+
     /usr/bin/python3 scripts/bench_side_by_side.py --build-dir build --threads 2 --repeats 5
 
 To add a row, append a Case(name, reference_callable, unihm_callable) to the list built in cases();
 each callable takes no argument and is timed as a whole.
 """
 import argparse
-import os
 import pathlib
 import sys
 import time
@@ -78,8 +81,9 @@ def median_ms(fn, repeats):
 
 def main():
     args = parse_args()
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = str(args.threads)  # before numpy and the module are imported
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bench_peers
+    bench_peers.reexec_fair(args.threads)  # before numpy and the module are imported
     build = pathlib.Path(args.build_dir)
     if not build.is_absolute():
         build = (pathlib.Path.cwd() / build).resolve()
@@ -89,17 +93,21 @@ def main():
     import unihm_eval as u
     from reference import t2m_metrics as ref
 
+    print(bench_peers.describe(u), flush=True)
+    problem = bench_peers.peer_blas_problem()
+    if problem:
+        print(f"NOTE: {problem}", flush=True)
     rows = []
     for case in cases(np, ref, u):
         repeats = case.repeats or args.repeats
         r = median_ms(case.reference, repeats)
         v = median_ms(case.unihm, repeats)
-        rows.append((case.name, r, v, r / v))
+        rows.append((case.name, r, v, bench_peers.ratio_text(r, v, problem)))
     width = max(len(r[0]) for r in rows)
     print(f"threads={args.threads} repeats={args.repeats} numpy {np.__version__} unihm_eval {u.__version__}")
-    print(f"{'metric':<{width}}  {'reference ms':>12}  {'unihm ms':>9}  {'ratio':>7}")
+    print(f"{'metric':<{width}}  {'reference ms':>12}  {'unihm ms':>9}  {'ratio':>7}", flush=True)
     for name, r, v, ratio in rows:
-        print(f"{name:<{width}}  {r:12.1f}  {v:9.2f}  {ratio:6.1f}x")
+        print(f"{name:<{width}}  {r:12.1f}  {v:9.2f}  {ratio:>7}")
 
 
 if __name__ == "__main__":
