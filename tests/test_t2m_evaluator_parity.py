@@ -106,6 +106,23 @@ def test_motion_padding_is_zeroed_and_buffer_length_free(networks):
     np.testing.assert_allclose(ev.motion_embeddings(x[perm], lengths[perm]), a[perm], atol=1e-5)
 
 
+def test_motion_embeddings_do_not_depend_on_the_batch(networks):
+    """Bit for bit: a motion alone, in a small batch and in a large mixed one (what lets the protocol
+    batch many motions' crops per GRU step, and shards merge exactly); likewise a sentence."""
+    name, cfg, *_, ev = networks
+    rng = np.random.default_rng(12)
+    lengths = rng.integers(10, 50, 70) * 4
+    x = random_features(rng, 70, 196, cfg["feature_dim"])
+    whole = ev.motion_embeddings(x, lengths)
+    for i in (0, 13, 69):
+        np.testing.assert_array_equal(ev.motion_embeddings(x[i:i + 1], lengths[i:i + 1])[0], whole[i])
+    np.testing.assert_array_equal(ev.motion_embeddings(x[20:32], lengths[20:32]), whole[20:32])
+    sl = rng.integers(3, 22, 40)
+    w, p = text_batch(rng, 40, 22, cfg["word_dim"], cfg["pos_dim"], sl)
+    text = ev.text_embeddings(w, p, sl)
+    np.testing.assert_array_equal(ev.text_embeddings(w[5:6], p[5:6], sl[5:6])[0], text[5])
+
+
 def test_motion_other_padded_length(networks):
     name, cfg, movement, motion, _, ev = networks
     rng = np.random.default_rng(12)

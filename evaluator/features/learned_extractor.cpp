@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <map>
 #include <unordered_set>
 #include <nlohmann/json.hpp>
 
@@ -123,24 +124,39 @@ RowMatrixF LearnedExtractor::embed_motions(const MotionSet& set, const std::vect
     items.push_back(static_cast<std::int64_t>(i));
     groups.push_back(in_rule ? std::move(group) : std::vector<Crop>{crops[i]});
   }
+  // Many motions' canonical groups per evaluator call (hundreds of rows per GRU step; the evaluator
+  // threads each product). Its bits do not depend on batch-mates, only on the padded length, so
+  // groups are batched by padded length.
   std::vector<RowMatrixF> results(items.size());
-  // One motion per task; the evaluator's own loops run single-threaded inside (no nested teams),
-  // and its results do not depend on the thread count.
-#pragma omp parallel for schedule(dynamic, 1)
+  std::map<std::int64_t, std::vector<std::size_t>> by_padded;
   for (std::size_t m = 0; m < items.size(); ++m) {
-    const auto& group = groups[m];
     std::int64_t longest = 0;
-    for (const auto& c : group) longest = std::max(longest, c.length);
-    std::vector<float> batch(static_cast<std::size_t>(group.size() * longest * d), 0.0f);
-    std::vector<std::int64_t> lengths;
-    for (std::size_t g = 0; g < group.size(); ++g) {
-      const float* src = f.values.data() + (f.offsets[items[m]] + group[g].start) * d;
-      std::copy(src, src + group[g].length * d, batch.data() + g * longest * d);
-      lengths.push_back(group[g].length);
-    }
-    results[m] = evaluator_.motion_embeddings(batch.data(), static_cast<std::int64_t>(group.size()), longest,
-                                              lengths, std::max<std::int64_t>(196, longest));
+    for (const auto& c : groups[m]) longest = std::max(longest, c.length);
+    by_padded[std::max<std::int64_t>(196, longest)].push_back(m);
   }
+  constexpr std::size_t kMotionsPerCall = 32;
+  for (const auto& [padded, members] : by_padded)
+    for (std::size_t first = 0; first < members.size(); first += kMotionsPerCall) {
+      const std::size_t last = std::min(members.size(), first + kMotionsPerCall);
+      std::int64_t longest = 0, rows = 0;
+      for (std::size_t q = first; q < last; ++q)
+        for (const auto& c : groups[members[q]]) longest = std::max(longest, c.length), ++rows;
+      std::vector<float> batch(static_cast<std::size_t>(rows * longest * d), 0.0f);
+      std::vector<std::int64_t> lengths;
+      for (std::size_t q = first; q < last; ++q)
+        for (const auto& c : groups[members[q]]) {
+          const float* src = f.values.data() + (f.offsets[items[members[q]]] + c.start) * d;
+          std::copy(src, src + c.length * d, batch.data() + static_cast<std::int64_t>(lengths.size()) * longest * d);
+          lengths.push_back(c.length);
+        }
+      const RowMatrixF emb = evaluator_.motion_embeddings(batch.data(), rows, longest, lengths, padded);
+      Eigen::Index row = 0;
+      for (std::size_t q = first; q < last; ++q) {
+        const auto count = static_cast<Eigen::Index>(groups[members[q]].size());
+        results[members[q]] = emb.middleRows(row, count);
+        row += count;
+      }
+    }
   for (std::size_t m = 0; m < items.size(); ++m)
     for (std::size_t g = 0; g < groups[m].size(); ++g)
       motion_cache_[{&set, items[m], groups[m][g].start, groups[m][g].length}] =

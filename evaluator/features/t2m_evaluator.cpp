@@ -21,7 +21,6 @@ namespace unihm {
 
 namespace {
 
-constexpr int kColumnBlock = 256;  // output features per parallel GEMM task
 constexpr int kHiddenBlock = 128;  // hidden units per parallel recurrence task
 constexpr float kLeak = 0.2f;
 constexpr double kLayerNormEps = 1e-5;
@@ -33,22 +32,21 @@ using Head = T2MEvaluator::Head;
 inline float leaky(float x) { return x > 0.0f ? x : kLeak * x; }
 inline float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
-// Y = X W^T + b (optionally LeakyReLU), output columns in fixed blocks run in parallel.
+constexpr Eigen::Index kRowChunk = 192;  // rows per parallel product task
+
+// Y = X W^T + b (optionally LeakyReLU): tasks of (panel, row chunk) in parallel; each output's bits
+// depend on its own row only (packed_linear.hpp).
 RowMatrixF apply(const Linear& l, const RowMatrixF& x, bool leaky_relu = false) {
   const Eigen::Index rows = x.rows(), out = l.out();
   RowMatrixF y(rows, out);
   if (rows == 0) return y;
-  const int blocks = static_cast<int>((out + kColumnBlock - 1) / kColumnBlock);
-#pragma omp parallel for schedule(static)
-  for (int b = 0; b < blocks; ++b) {
-    const Eigen::Index c0 = static_cast<Eigen::Index>(b) * kColumnBlock;
-    const Eigen::Index w = std::min<Eigen::Index>(kColumnBlock, out - c0);
-    y.middleCols(c0, w).noalias() = x * l.weight.middleRows(c0, w).transpose();
-    for (Eigen::Index r = 0; r < rows; ++r)
-      for (Eigen::Index c = c0; c < c0 + w; ++c) {
-        const float v = y(r, c) + l.bias[c];
-        y(r, c) = leaky_relu ? leaky(v) : v;
-      }
+  const Eigen::Index panels = l.packed.panels(), chunks = (rows + kRowChunk - 1) / kRowChunk;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index task = 0; task < panels * chunks; ++task) {
+    const Eigen::Index p = task % panels, r0 = (task / panels) * kRowChunk;
+    const Eigen::Index n = std::min(kRowChunk, rows - r0);
+    packed_product(x.row(r0).data(), n, x.cols(), l.packed, p, p + 1, l.bias.data(), leaky_relu, kLeak,
+                   y.row(r0).data(), out);
   }
   return y;
 }
@@ -100,7 +98,8 @@ RowMatrixF bigru_final(const BiGRU& g, const RowMatrixF& x, const std::vector<st
         const RowMatrixF& hcur = state[d][cur];
         RowMatrixF& hnext = state[d][1 - cur];
         gh.resize(k, 3 * bw);
-        gh.noalias() = hcur.topRows(k) * g.hh_block[d][b].transpose();
+        const PackedMatrix& w = g.hh_packed[d][b];
+        packed_product(hcur.data(), k, h, w, 0, w.panels(), nullptr, false, 0.0f, gh.data(), 3 * bw);
         const Eigen::RowVectorXf& bh = g.hh_bias_block[d][b];
         const Eigen::Index base = static_cast<Eigen::Index>(d) * 3 * h;
         for (Eigen::Index q = 0; q < k; ++q) {
@@ -165,7 +164,7 @@ struct Loader {
     return Eigen::Map<const Eigen::RowVectorXf>(v.data(), size);
   }
   Linear linear(const std::string& prefix, std::int64_t out, std::int64_t in) const {
-    return Linear{matrix(prefix + ".weight", out, in), vector(prefix + ".bias", out)};
+    return Linear{matrix(prefix + ".weight", out, in), vector(prefix + ".bias", out), {}};
   }
   // Linear whose sizes come from the file; `in` checked when >= 0.
   Linear linear_any(const std::string& prefix, std::int64_t in) const {
@@ -283,7 +282,19 @@ T2MEvaluator T2MEvaluator::load(const std::string& path) {
     e.mean_ = f.to_float32("meta.mean");
     e.std_ = f.to_float32("meta.std");
   }
+  e.pack_kernels();
   return e;
+}
+
+void T2MEvaluator::pack_kernels() {
+  for (Linear* l : {&conv1_, &conv2_, &movement_out_, &motion_input_, &motion_gru_.input, &motion_head_.fc0,
+                    &motion_head_.fc3, &pos_emb_, &text_input_, &text_gru_.input, &text_head_.fc0, &text_head_.fc3})
+    l->packed = pack_weights(l->weight);
+  for (BiGRU* g : {&motion_gru_, &text_gru_})
+    for (int d = 0; d < 2; ++d) {
+      g->hh_packed[d].clear();
+      for (const RowMatrixF& blk : g->hh_block[d]) g->hh_packed[d].push_back(pack_weights(blk));
+    }
 }
 
 RowMatrixF T2MEvaluator::motion_embeddings(const float* features, std::int64_t n, std::int64_t t,

@@ -19,12 +19,13 @@
 // (EvaluatorModelWrapper.get_co_embeddings) sorts a batch by motion length, descending, and
 // returns the embeddings in that sorted order; callers comparing against it must undo that.
 //
-// Deterministic: the same inputs give bit-identical outputs whatever the OpenMP thread count (work is
-// split in fixed row blocks and fixed hidden-unit blocks; Eigen itself runs single-threaded).
+// Deterministic: the same inputs give bit-identical outputs whatever the OpenMP thread count and
+// whatever else is in the batch (every product is a packed_linear one: each output one FMA chain).
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "evaluator/features/packed_linear.hpp"
 #include "metrics/matrix_types.hpp"
 
 namespace unihm {
@@ -66,6 +67,7 @@ class T2MEvaluator {
   struct Linear {
     RowMatrixF weight;            // (out, in)
     Eigen::RowVectorXf bias;      // (out)
+    PackedMatrix packed;          // weight as the kernel streams it (filled by load)
     int in() const { return static_cast<int>(weight.cols()); }
     int out() const { return static_cast<int>(weight.rows()); }
   };
@@ -77,6 +79,7 @@ class T2MEvaluator {
     // their biases; the recurrence runs the blocks in parallel.
     std::vector<RowMatrixF> hh_block[2];
     std::vector<Eigen::RowVectorXf> hh_bias_block[2];
+    std::vector<PackedMatrix> hh_packed[2];  // hh_block packed (filled by load)
     Eigen::RowVectorXf h0[2];  // learned initial state `hidden` (2, 1, H)
   };
   struct Head {  // Linear(2H -> H) -> LayerNorm(H, eps 1e-5) -> LeakyReLU(0.2) -> Linear(H -> E)
@@ -86,6 +89,8 @@ class T2MEvaluator {
   };
 
  private:
+  void pack_kernels();  // fills every Linear::packed and BiGRU::hh_packed from the loaded weights
+
   std::string path_;
   int feature_dim_ = 0, embedding_dim_ = 0, word_dim_ = 0, pos_dim_ = 0;
   std::vector<float> mean_, std_;
