@@ -89,25 +89,29 @@ inline V3 at(const float* joints, int t, int j) {
   return {static_cast<double>(p[0]), static_cast<double>(p[1]), static_cast<double>(p[2])};
 }
 
+// Frames outer, joints inner: the 22 joints' sums are independent chains (the joint-outer order waits
+// on one add per frame) and vectorise; each joint's sum still runs over t in order, as before.
 void kinetic(const float* joints, int frames, double fps, float* out) {
   const double fps2 = fps * fps;
-  for (int j = 0; j < kJ; ++j) {
-    double h = 0.0, v = 0.0, e = 0.0;
-    for (int t = 0; t + 1 < frames; ++t) {
+  double h[kJ] = {}, v[kJ] = {}, e[kJ] = {};
+  for (int t = 0; t + 1 < frames; ++t)
+    for (int j = 0; j < kJ; ++j) {
       const V3 d = at(joints, t + 1, j) - at(joints, t, j);
       const double vx = d.x * fps, vy = d.y * fps, vz = d.z * fps;
-      h += 0.5 * (vx * vx + vz * vz);
-      v += 0.5 * (vy * vy);
+      h[j] += 0.5 * (vx * vx + vz * vz);
+      v[j] += 0.5 * (vy * vy);
     }
-    for (int t = 0; t + 2 < frames; ++t) {
+  for (int t = 0; t + 2 < frames; ++t)
+    for (int j = 0; j < kJ; ++j) {
       const V3 p0 = at(joints, t, j), p1 = at(joints, t + 1, j), p2 = at(joints, t + 2, j);
       const V3 acc{(p2.x - 2.0 * p1.x + p0.x) * fps2, (p2.y - 2.0 * p1.y + p0.y) * fps2,
                    (p2.z - 2.0 * p1.z + p0.z) * fps2};
-      e += norm(acc);
+      e[j] += norm(acc);
     }
-    out[3 * j + 0] = static_cast<float>(h / (frames - 1));
-    out[3 * j + 1] = static_cast<float>(v / (frames - 1));
-    out[3 * j + 2] = static_cast<float>(e / (frames - 2));
+  for (int j = 0; j < kJ; ++j) {
+    out[3 * j + 0] = static_cast<float>(h[j] / (frames - 1));
+    out[3 * j + 1] = static_cast<float>(v[j] / (frames - 1));
+    out[3 * j + 2] = static_cast<float>(e[j] / (frames - 2));
   }
 }
 

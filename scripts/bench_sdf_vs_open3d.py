@@ -139,7 +139,10 @@ def run_case(args, np, o3d, name, mesh, points):
     scene.add_triangles(o3d.core.Tensor(np.ascontiguousarray(mesh.vertices)),
                         o3d.core.Tensor(np.ascontiguousarray(mesh.faces, np.uint32)))
     query = o3d.core.Tensor(points)
-    probe = o3d.core.Tensor(np.array([[0, 0, 0, 1, 0.1, 0.05]], np.float32))
+    # One ray from 2 m away at the centre of face 0: it must hit unless Open3D's rays are broken.
+    target = np.asarray(mesh.vertices)[np.asarray(mesh.faces)[0]].mean(axis=0)
+    direction = np.array([1.0, 0.1, 0.05]) / np.linalg.norm([1.0, 0.1, 0.05])
+    probe = o3d.core.Tensor(np.concatenate([target - 2.0 * direction, direction])[None].astype(np.float32))
     rays_work = bool(np.isfinite(scene.cast_rays(probe, nthreads=args.threads)["t_hit"].numpy()[0]))
 
     ours_sd = mesh.signed_distance(points)  # warm-up and a sanity check against Open3D
