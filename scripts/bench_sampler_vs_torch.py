@@ -12,7 +12,7 @@ twin runs as its users run it (scripts/bench_peers.py): PyTorch on OpenBLAS, OPE
 OPENBLAS_L2_SIZE removed for this process, timed in each thread configuration (torch n or 1 threads,
 BLAS n or 1 threads); the fastest is compared, and named. No ratio is printed against netlib BLAS.
 It also prints the bytes of weight matrices one sample must read (from the file's tensor sizes and
-the sampler's pass counts: a lower bound of its memory traffic) and the machine's memory bandwidth
+the sampler's pass counts; those streamed from memory apart from the small denoiser's, re-read from cache) and the machine's memory bandwidth
 (build/unihm_bench --benchmark_filter=StreamTriad at n threads), so the distance to the limit shows.
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --threads 2
   /usr/bin/python3 scripts/bench_sampler_vs_torch.py --threads 2 --half   (matrices stored as float16)
@@ -159,9 +159,11 @@ def weight_bytes(path):
 
 
 def bytes_per_sample(path, frames, fps=30, frames_per_token=4, ddim_steps=20):
-    """Weight bytes one guided sample must read: the text tower once, the backbone's blocks and heads once
-    per push (cond and uncond rows share each read), the token head at each token choice, the denoiser
-    at each DDIM step of each waypoint and chunk, the decoder once. Embedding tables read rows only."""
+    """(streamed, cached, denoiser_bytes): weight bytes one guided sample reads. Streamed: the text tower
+    once, the backbone's blocks and heads once per push (cond and uncond rows share each read), the token
+    head at each token choice, the decoder once; each is larger than the caches, so these come from
+    memory. Cached: the denoiser at each DDIM step of each waypoint and chunk; its few MB stay in cache
+    across the 20 steps. Embedding tables read rows only and are left out."""
     sizes = weight_bytes(path)
     n_way, n_tok = -(-frames // fps), -(-frames // frames_per_token)
 
@@ -173,22 +175,26 @@ def bytes_per_sample(path, frames, fps=30, frames_per_token=4, ddim_steps=20):
     per_step = total(lambda k: k.startswith("denoiser.") and "cond_proj" not in k and "time_" not in k)
     decoder = total(lambda k: k.startswith("vae.decoder."))
     pushes = 1 + n_way + n_tok - 1
-    return text + pushes * per_push + n_tok * head + (n_way + n_tok) * ddim_steps * per_step + decoder
+    streamed = text + pushes * per_push + n_tok * head + decoder
+    return streamed, (n_way + n_tok) * ddim_steps * per_step, per_step
 
 
 def bandwidth_report(path, args, ours_ms, build):
     import json
     import subprocess
-    need = bytes_per_sample(path, args.frames)
-    line = f"weights read per sample (lower bound): {need / 1e6:.0f} MB"
+    streamed, cached, denoiser = bytes_per_sample(path, args.frames)
+    line = (f"weights read per sample: {streamed / 1e6:.0f} MB streamed from memory (text, backbone pushes, "
+            f"token head, decoder) + {cached / 1e6:.0f} MB from cache (the {denoiser / 1e6:.1f} MB denoiser, "
+            f"20 DDIM steps per chunk)")
     bench = build / "unihm_bench"
     if bench.exists():
         out = subprocess.run([str(bench), "--benchmark_filter=StreamTriad", "--benchmark_format=json",
                               "--benchmark_min_time=0.5"], capture_output=True, text=True, check=True).stdout
         rate = json.loads(out)["benchmarks"][0]["bytes_per_second"]
-        line += (f"; memory bandwidth (STREAM triad, {args.threads} threads) {rate / 1e9:.1f} GB/s; "
-                 f"bandwidth limit {need / rate * 1e3:.0f} ms per sample; ours {ours_ms:.0f} ms "
-                 f"= {need / rate * 1e3 / ours_ms:.0%} of the limit")
+        limit = streamed / rate * 1e3
+        line += (f"; memory bandwidth (STREAM triad, {args.threads} threads) {rate / 1e9:.1f} GB/s; streamed bytes "
+                 f"at that rate: {limit:.0f} ms per sample; ours {ours_ms:.0f} ms = {limit / ours_ms:.0%} of the "
+                 f"bandwidth limit")
     else:
         line += f" ({bench} not built: no bandwidth figure)"
     print(line)
