@@ -95,25 +95,30 @@ struct Frames {
   }
 };
 
+// Frames outer, joints inner: the joints' sums are independent chains (the joint-outer order waits
+// on one add per frame) and vectorise; each joint's sum still runs over t in order, as before.
 void kinetic(const Frames& at, int frames, double fps, float* out) {
+  constexpr int kMaxJ = 22;  // HumanML3D's 22 joints; KIT-ML has 21
   const double fps2 = fps * fps;
-  for (int j = 0; j < at.J; ++j) {
-    double h = 0.0, v = 0.0, e = 0.0;
-    for (int t = 0; t + 1 < frames; ++t) {
+  double h[kMaxJ] = {}, v[kMaxJ] = {}, e[kMaxJ] = {};
+  for (int t = 0; t + 1 < frames; ++t)
+    for (int j = 0; j < at.J; ++j) {
       const V3 d = at(t + 1, j) - at(t, j);
       const double vx = d.x * fps, vy = d.y * fps, vz = d.z * fps;
-      h += 0.5 * (vx * vx + vz * vz);
-      v += 0.5 * (vy * vy);
+      h[j] += 0.5 * (vx * vx + vz * vz);
+      v[j] += 0.5 * (vy * vy);
     }
-    for (int t = 0; t + 2 < frames; ++t) {
+  for (int t = 0; t + 2 < frames; ++t)
+    for (int j = 0; j < at.J; ++j) {
       const V3 p0 = at(t, j), p1 = at(t + 1, j), p2 = at(t + 2, j);
       const V3 acc{(p2.x - 2.0 * p1.x + p0.x) * fps2, (p2.y - 2.0 * p1.y + p0.y) * fps2,
                    (p2.z - 2.0 * p1.z + p0.z) * fps2};
-      e += norm(acc);
+      e[j] += norm(acc);
     }
-    out[3 * j + 0] = static_cast<float>(h / (frames - 1));
-    out[3 * j + 1] = static_cast<float>(v / (frames - 1));
-    out[3 * j + 2] = static_cast<float>(e / (frames - 2));
+  for (int j = 0; j < at.J; ++j) {
+    out[3 * j + 0] = static_cast<float>(h[j] / (frames - 1));
+    out[3 * j + 1] = static_cast<float>(v[j] / (frames - 1));
+    out[3 * j + 2] = static_cast<float>(e[j] / (frames - 2));
   }
 }
 
