@@ -5,6 +5,7 @@
 
 #include "cli/commands.hpp"
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
 #include "model/safetensors.hpp"
 
 int main(int argc, char** argv) {
@@ -14,6 +15,14 @@ int main(int argc, char** argv) {
       "Start with `unihm-eval demo`, then `unihm-eval score --help`."};
   app.set_version_flag("--version", std::string("unihm-eval ") + UNIHM_VERSION);
   app.require_subcommand(1);
+  // Before any subcommand, so they all inherit fallthrough and accept it after their name too.
+  std::string max_input = "4G";
+  app.add_option("--max-input-bytes", max_input,
+                 "largest input this run may hold in memory: a file's size, a header's declared size (an .npz "
+                 "member, a PLY element), e.g. 512M, 16G (default 4G). A hostile file is refused before the "
+                 "allocation, exit 2")
+      ->capture_default_str();
+  app.fallthrough();
   unihm::cli::Action action;
   unihm::cli::add_score_command(app, action);
   unihm::cli::add_demo_command(app, action);
@@ -36,6 +45,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    unihm::set_max_input_bytes(unihm::parse_byte_size(max_input, "--max-input-bytes"));
     return action();
   } catch (const unihm::InputError& e) {
     fmt::print(stderr, "unihm-eval: error: {}\n", e.what());

@@ -3,11 +3,11 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "cli/commands.hpp"
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
+#include "io/json_text.hpp"
 #include "reports/history.hpp"
 #include "io/text_file.hpp"
 
@@ -29,24 +29,9 @@ constexpr const char* kRule =
     "That is, the intervals mean +- ci95 do not overlap, in the bad direction. The mirror case is an\n"
     "improvement; anything else is no significant change. Exit 1 on a regression, else 0.";
 
-std::string read_file(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such results file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot read");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 int run_add(const TrackOptions& o) {
-  const std::string bytes = read_file(o.results);
-  nlohmann::ordered_json results;
-  try {
-    results = nlohmann::ordered_json::parse(bytes);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(o.results, "", std::string("not valid JSON: ") + e.what());
-  }
+  const std::string bytes = read_input_file(o.results);
+  const nlohmann::ordered_json results = parse_ordered_json_text(bytes, o.results);
   History::validate_results(results, o.results, o.model);  // before the database is created or touched
   std::string commit;
   if (!o.commit.empty()) {

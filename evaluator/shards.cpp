@@ -11,6 +11,8 @@ namespace unihm {
 
 namespace {
 
+constexpr std::int64_t kMaxShards = 1 << 20;  // far above any real split; keeps the casts to int exact
+
 std::string motion_key(int rep, std::uint64_t pass) { return fmt::format("motion_r{}_p{}", rep, pass); }
 std::string text_key(int rep, std::uint64_t pass) { return fmt::format("text_r{}_p{}", rep, pass); }
 
@@ -77,17 +79,22 @@ class ShardedEmbeddings : public PassEmbeddings {
   }
 
  private:
+  // Every shard's rows, stacked in shard order; all shards must agree on the width.
   RowMatrixF gather(const std::string& key, std::int64_t rows) const {
     std::vector<float> values;
-    std::int64_t got = 0, cols = 0;
+    std::int64_t got = 0, cols = -1;
     for (const auto& [path, archive] : shards_) {
       auto it = archive.find(key);
       if (it == archive.end()) throw InputError(path, key, "missing from the shard: was it made with other settings?");
-      if (it->second.shape.size() != 2) throw InputError(path, key, "expected a 2-d array");
-      const auto part = it->second.to_float32();
+      const NpyArray& a = it->second;
+      if (a.shape.size() != 2 || !a.is_numeric()) throw InputError(path, key, "expected a 2-d numeric array");
+      if (cols >= 0 && a.shape[1] != cols)
+        throw InputError(path, key, fmt::format("embeddings of width {}, the earlier shards' are {} wide: "
+                                                "shards of other runs or feature extractors?", a.shape[1], cols));
+      cols = a.shape[1];
+      const auto part = a.to_float32();
       values.insert(values.end(), part.begin(), part.end());
-      got += it->second.shape[0];
-      cols = it->second.shape[1];
+      got += a.shape[0];
     }
     if (got != rows)
       throw InputError(shards_.front().first, key, fmt::format("shards hold {} items, the set has {}", got, rows));
@@ -164,9 +171,14 @@ std::vector<ShardFile> read_shards(const std::vector<std::string>& paths, const 
   for (const auto& path : paths) {
     NpzArchive a = load_npz(path);
     if (!a.count("shard") || !a.count("fingerprint")) throw InputError(path, "shard", "not a unihm-eval shard file");
+    if (!a.at("shard").is_integer() || a.at("fingerprint").dtype != DType::unicode)
+      throw InputError(path, "shard", "malformed shard header (shard must be integers, fingerprint a string)");
     const auto spec = a.at("shard").to_int64();
     const auto fp = a.at("fingerprint").to_strings();
     if (spec.size() != 2 || fp.size() != 1) throw InputError(path, "shard", "malformed shard header");
+    if (spec[1] < 1 || spec[1] > kMaxShards || spec[0] < 0 || spec[0] >= spec[1])
+      throw InputError(path, "shard", fmt::format("shard {}/{} is not i/n with 0 <= i < n <= {}", spec[0], spec[1],
+                                                  kMaxShards));
     if (fp[0] != fingerprint)
       throw InputError(path, "fingerprint",
                        "made with other settings or inputs than this merge (" + fp[0] + " vs " + fingerprint + ")");

@@ -4,14 +4,16 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <limits>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <vector>
 
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
+#include "io/temp_file.hpp"
 
 namespace unihm {
 namespace {
@@ -147,6 +149,10 @@ class PlyBody {
   double read(PlyType t, const std::string& element, std::int64_t row) {
     return format_ == PlyFormat::Ascii ? read_ascii(element, row) : read_binary(t, element, row);
   }
+  std::size_t remaining() const {
+    return format_ == PlyFormat::Ascii ? bytes_.size() - static_cast<std::size_t>(ascii_ - bytes_.c_str())
+                                       : bytes_.size() - pos_;
+  }
 
  private:
   double read_ascii(const std::string& element, std::int64_t row) {
@@ -189,11 +195,43 @@ class PlyBody {
   const char* ascii_;
 };
 
+std::string fmt_value(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
 int find_property(const PlyElement& e, std::initializer_list<const char*> names) {
   for (std::size_t i = 0; i < e.properties.size(); ++i)
     for (const char* n : names)
       if (e.properties[i].name == n) return static_cast<int>(i);
   return -1;
+}
+
+// A row needs at least one byte per value (ascii: a digit; binary: the value's size, a list its
+// count): an element whose rows cannot fit in the bytes left is refused before any is read or reserved.
+void check_rows_fit(const PlyElement& e, PlyFormat format, std::size_t remaining, const std::string& path) {
+  std::size_t row_bytes = 0;
+  for (const PlyProperty& p : e.properties)
+    row_bytes += format == PlyFormat::Ascii ? 1 : p.is_list ? ply_size(p.count_type) : ply_size(p.type);
+  if (static_cast<std::uint64_t>(e.count) > remaining / row_bytes)
+    throw InputError(path, e.name,
+                     "declares " + std::to_string(e.count) + " rows, but only " + std::to_string(remaining) +
+                         " bytes follow (each row needs at least " + std::to_string(row_bytes) + ")");
+}
+
+// A face's vertex id as the file holds it (any numeric type): refused unless a whole number in int32.
+std::int64_t face_index(double v, const std::string& path, std::int64_t row) {
+  if (!(v >= 0 && v <= INT32_MAX) || v != std::floor(v))
+    throw InputError(path, "face", "face " + std::to_string(row) + " has vertex index " + fmt_value(v));
+  return static_cast<std::int64_t>(v);
+}
+
+float coordinate(double v, const std::string& path, std::int64_t row) {
+  if (!(std::fabs(v) <= std::numeric_limits<float>::max()))
+    throw InputError(path, "vertex", "vertex " + std::to_string(row) + " has coordinate " + fmt_value(v) +
+                                         " (not a finite float)");
+  return static_cast<float>(v);
 }
 
 TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
@@ -209,13 +247,15 @@ TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
       px = find_property(e, {"x"}), py = find_property(e, {"y"}), pz = find_property(e, {"z"});
       if (px < 0 || py < 0 || pz < 0) throw InputError(path, "vertex", "element 'vertex' lacks an x, y or z property");
       have_vertex = true;
-      xyz.reserve(3 * e.count);
     }
     if (is_face) {
       pf = find_property(e, {"vertex_indices", "vertex_index"});
       if (pf < 0 || !e.properties[pf].is_list) throw InputError(path, "face", "element 'face' lacks a vertex_indices list");
       have_face = true;
     }
+    if (e.properties.empty()) continue;  // rows of nothing: no bytes to read, however many
+    check_rows_fit(e, h.format, body.remaining(), path);
+    if (is_vertex) xyz.reserve(xyz.size() + 3 * static_cast<std::size_t>(e.count));
     std::vector<std::int64_t> poly;
     for (std::int64_t row = 0; row < e.count; ++row) {
       float p[3] = {0, 0, 0};
@@ -223,9 +263,7 @@ TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
         const PlyProperty& prop = e.properties[k];
         if (!prop.is_list) {
           const double v = body.read(prop.type, e.name, row);
-          if (k == px) p[0] = static_cast<float>(v);
-          if (k == py) p[1] = static_cast<float>(v);
-          if (k == pz) p[2] = static_cast<float>(v);
+          if (k == px || k == py || k == pz) p[k == px ? 0 : k == py ? 1 : 2] = coordinate(v, path, row);
           continue;
         }
         const double count = body.read(prop.count_type, e.name, row);
@@ -233,7 +271,7 @@ TriangleMesh load_ply(const std::string& path, const std::string& bytes) {
         if (k == pf) poly.clear();
         for (std::int64_t j = 0; j < static_cast<std::int64_t>(count); ++j) {
           const double v = body.read(prop.type, e.name, row);
-          if (k == pf) poly.push_back(static_cast<std::int64_t>(v));
+          if (k == pf) poly.push_back(face_index(v, path, row));
         }
         if (k == pf) fan_triangulate(poly, tris, path, row);
       }
@@ -282,13 +320,13 @@ TriangleMesh load_mesh(const std::string& path) {
   const std::string ext = lower_extension(path);
   if (ext != ".ply" && ext != ".obj")
     throw InputError(path, "", "unknown mesh extension '" + ext + "' (expected .ply or .obj)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", std::filesystem::exists(path) ? "cannot open the mesh file" : "mesh file not found");
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(path, "", "mesh file not found");
   TriangleMesh mesh;
   if (ext == ".ply") {
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    mesh = load_ply(path, bytes);
+    mesh = load_ply(path, read_input_file(path));
   } else {
+    check_declared_size(std::filesystem::file_size(path, ec), path, "", "the mesh file");
     mesh = load_obj(path);
   }
   try {
@@ -312,10 +350,8 @@ void save_mesh_ply(const std::string& path, const TriangleMesh& mesh) {
     out.write(reinterpret_cast<const char*>(&three), 1);
     out.write(reinterpret_cast<const char*>(&mesh.faces(i, 0)), 3 * sizeof(std::int32_t));
   }
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
   const std::string bytes = out.str();
-  if (!file || !file.write(bytes.data(), static_cast<std::streamsize>(bytes.size())) || !file.flush())
-    throw InputError(path, "", "cannot write the mesh file");
+  write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 }  // namespace unihm

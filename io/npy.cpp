@@ -4,21 +4,18 @@
 #include "io/npy.hpp"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
-#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <limits>
 #include <stdexcept>
 
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
+#include "io/temp_file.hpp"
 
 namespace unihm {
 namespace {
@@ -244,14 +241,6 @@ std::int64_t checked_count(const std::vector<std::int64_t>& shape) {
   return n;
 }
 
-std::vector<std::uint8_t> read_whole_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", fmt::format("cannot open: {}", std::strerror(errno)));
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError(path, "", "read error");
-  return bytes;
-}
-
 template <typename Out>
 std::vector<Out> convert_numeric(const NpyArray& a) {
   if (!a.is_numeric()) throw std::invalid_argument("numeric copy of a unicode array");
@@ -431,6 +420,9 @@ NpyArray parse_npy(const std::uint8_t* bytes, std::size_t size, const std::strin
                     h.descr, expected, got < expected ? "truncated" : "trailing bytes"));
   a.data.assign(bytes + prefix + header_len, bytes + size);
   if (a.dtype == DType::unicode && a.unicode_chars == 0) {  // '<U0': empty strings, kept as '<U1'
+    std::uint64_t need = 0;  // no bytes in the file bound this allocation: the cap must
+    if (__builtin_mul_overflow(static_cast<std::uint64_t>(count), std::uint64_t{4}, &need)) need = ~std::uint64_t{0};
+    check_declared_size(need, file, key, fmt::format("'<U0' of shape {}", shape_text(a.shape)));
     a.unicode_chars = 1;
     a.data.assign(static_cast<std::size_t>(count) * 4, 0);
   }
@@ -464,45 +456,14 @@ std::vector<std::uint8_t> serialize_npy(const NpyArray& array) {
 }
 
 NpyArray load_npy(const std::string& path) {
-  std::vector<std::uint8_t> bytes = read_whole_file(path);
+  std::vector<std::uint8_t> bytes = read_input_bytes(path);
   std::string key = std::filesystem::path(path).stem().string();
   return parse_npy(bytes.data(), bytes.size(), path, key);
 }
 
 void save_npy(const std::string& path, const NpyArray& array) {
-  std::vector<std::uint8_t> bytes = serialize_npy(array);
-  std::string temp = detail::temp_path_beside(path);
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (out)
-      out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (out) out.close();
-    if (!out) {
-      int err = errno;
-      std::error_code ec;
-      std::filesystem::remove(temp, ec);
-      throw InputError(path, "", fmt::format("cannot write: {}", std::strerror(err)));
-    }
-  }
-  detail::commit_temp(temp, path);
+  const std::vector<std::uint8_t> bytes = serialize_npy(array);
+  write_file_atomically(path, bytes.data(), bytes.size());
 }
 
-namespace detail {
-
-std::string temp_path_beside(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  return fmt::format("{}.tmp-{}-{}", path, static_cast<long>(::getpid()), counter++);
-}
-
-void commit_temp(const std::string& temp, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temp, ignored);
-    throw InputError(path, "", fmt::format("cannot write: {}", ec.message()));
-  }
-}
-
-}  // namespace detail
 }  // namespace unihm

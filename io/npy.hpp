@@ -49,11 +49,4 @@ NpyArray load_npy(const std::string& path);
 // Writes to a temporary file beside `path` and renames it: a failure leaves nothing half-written.
 void save_npy(const std::string& path, const NpyArray& array);
 
-namespace detail {
-// A fresh temporary path in the folder of `path`, for write-then-rename.
-std::string temp_path_beside(const std::string& path);
-// Renames `temp` onto `path`; on failure removes `temp` and throws an InputError naming `path`.
-void commit_temp(const std::string& temp, const std::string& path);
-}  // namespace detail
-
 }  // namespace unihm

@@ -5,10 +5,12 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
+#include "io/json_text.hpp"
 #include "io/npy_unsigned.hpp"
 
 namespace unihm {
@@ -31,12 +33,19 @@ std::string sidecar_path(const std::string& path) {
   return std::filesystem::path(path).replace_extension(".json").string();
 }
 
+// A JSON number as float; one beyond float's range is refused (the narrowing cast would be undefined).
+float finite_float(const nlohmann::json& j, const std::string& file, const char* key) {
+  const double v = j.get<double>();
+  if (!(std::fabs(v) <= std::numeric_limits<float>::max())) throw InputError(file, key, "must be finite");
+  return static_cast<float>(v);
+}
+
 Eigen::Vector3f vec3(const nlohmann::json& j, const std::string& file, const char* key) {
   if (!j.is_array() || j.size() != 3) throw InputError(file, key, "must be a list of 3 numbers [x, y, z]");
   Eigen::Vector3f v;
   for (int a = 0; a < 3; ++a) {
     if (!j[a].is_number()) throw InputError(file, key, "must be a list of 3 numbers [x, y, z]");
-    v[a] = j[a].get<float>();
+    v[a] = finite_float(j[a], file, key);
   }
   if (!v.allFinite()) throw InputError(file, key, "must be finite");
   return v;
@@ -44,19 +53,13 @@ Eigen::Vector3f vec3(const nlohmann::json& j, const std::string& file, const cha
 
 // The sidecar sets min and voxel_size; an optional "max" must agree with min + dims * voxel_size.
 void apply_sidecar(const std::string& file, OccupancyGrid& grid) {
-  std::ifstream in(file);
-  nlohmann::json j;
-  try {
-    in >> j;
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(file, "", fmt::format("not valid JSON: {}", e.what()));
-  }
+  const nlohmann::json j = parse_json_text(read_input_file(file), file);
   if (!j.is_object() || !j.contains("min") || !j.contains("voxel_size"))
     throw InputError(file, "", R"(must be an object {"min": [x, y, z], "voxel_size": s})");
   grid.min_corner = vec3(j["min"], file, "min");
-  if (!j["voxel_size"].is_number() || !(j["voxel_size"].get<float>() > 0))
+  if (!j["voxel_size"].is_number() || !(finite_float(j["voxel_size"], file, "voxel_size") > 0))
     throw InputError(file, "voxel_size", "must be a positive number");
-  grid.voxel_size = j["voxel_size"].get<float>();
+  grid.voxel_size = finite_float(j["voxel_size"], file, "voxel_size");
   if (j.contains("max")) {
     const Eigen::Vector3f max = vec3(j["max"], file, "max");
     if ((max - grid.max_corner()).cwiseAbs().maxCoeff() > 1e-4f)

@@ -22,6 +22,7 @@
 #include <stdexcept>
 
 #include "io/input_error.hpp"
+#include "io/json_text.hpp"
 #include "metrics/confidence.hpp"
 
 extern char** environ;
@@ -38,7 +39,9 @@ constexpr const char* kApplication = "unihm-eval history";
   const std::string msg = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
   if ((rc & 0xff) == SQLITE_NOTADB || (rc & 0xff) == SQLITE_CORRUPT)
     throw InputError(path, "", "not a history database (SQLite: " + msg + ")");
-  throw std::runtime_error(fmt::format("{}: SQLite error during {}: {}", path, what, msg));
+  // The database is the user's file: whatever SQLite refuses in it (a foreign schema, a format this
+  // SQLite cannot read, a read-only or full disk) is bad input, named with the statement that met it.
+  throw InputError(path, "", fmt::format("unusable history database: SQLite error during {}: {}", what, msg));
 }
 
 class Stmt {
@@ -165,6 +168,25 @@ CREATE TABLE "values"(
   FOREIGN KEY(row, metric) REFERENCES row_metrics(row, metric) ON DELETE CASCADE);
 CREATE INDEX rows_by_run ON rows(run);
 )sql";
+
+// Every table and column the queries use, so a foreign or damaged schema is named at open.
+void check_tables(sqlite3* db, const std::string& path) {
+  static const std::pair<const char*, std::vector<const char*>> kTables[] = {
+      {"runs", {"id", "commit", "added_utc", "dataset", "tool_version", "results_sha256", "protocol", "n_rows"}},
+      {"rows", {"id", "run", "position", "model", "ground_truth"}},
+      {"row_metrics", {"row", "metric", "direction", "unit", "mean", "ci95", "replications"}},
+      {"values", {"row", "metric", "replication", "value"}}};
+  for (const auto& [table, columns] : kTables) {
+    std::set<std::string> have;
+    Stmt st(db, path, "SELECT name FROM pragma_table_info(?1)");
+    st.bind(1, std::string(table));
+    while (st.step()) have.insert(st.text(0));
+    if (have.empty()) throw InputError(path, table, "table missing: not a unihm-eval history, or a damaged one");
+    for (const char* c : columns)
+      if (!have.count(c))
+        throw InputError(path, fmt::format("{}.{}", table, c), "column missing: not a unihm-eval history schema");
+  }
+}
 
 std::string utc_now() {
   const std::time_t t = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
@@ -356,6 +378,7 @@ History History::open(const std::string& path, bool create) {
                      fmt::format("history schema version {} is newer than this tool's ({}): update unihm-eval",
                                  version, kHistorySchemaVersion));
   if (version < 1) throw InputError(path, "schema_version", fmt::format("unknown schema version {}", version));
+  check_tables(raw, h.path_);
   exec(raw, h.path_, "PRAGMA journal_mode = WAL");
   exec(raw, h.path_, "PRAGMA synchronous = FULL");
   exec(raw, h.path_, "PRAGMA foreign_keys = ON");
@@ -487,7 +510,9 @@ std::vector<HistoryRun> History::runs() const {
     r.dataset = st.text(3);
     r.tool_version = st.text(4);
     r.results_sha256 = st.text(5);
-    r.protocol = json::parse(st.text(6), nullptr, false);
+    const std::string protocol = st.text(6);  // too deep to copy safely: kept as a discarded value
+    r.protocol = json_depth(protocol.data(), protocol.size()) > kMaxJsonDepth ? json(json::value_t::discarded)
+                                                                              : json::parse(protocol, nullptr, false);
     out.push_back(std::move(r));
   }
   return out;
@@ -814,7 +839,10 @@ std::string svg_for(const HistorySeries& s) {
   o += fmt::format("<rect x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>\n", W, H);
   o += fmt::format("<text x=\"{}\" y=\"24\" font-size=\"15\" font-weight=\"bold\">{}</text>\n", L, html_escape(title));
   // y grid and ticks
-  for (double v = lo; v <= hi + step * 1e-6; v += step) {
+  // Ticks by count, not by adding step to v: with hostile values v + step == v and the loop never ends.
+  const double ticks = std::floor((hi - lo) / step + 1e-6);
+  for (int k = 0; k <= (ticks >= 0 && ticks <= 100 ? static_cast<int>(ticks) : 0); ++k) {
+    const double v = lo + k * step;
     const double y = Y(v);
     o += fmt::format("<line x1=\"{:.2f}\" y1=\"{:.2f}\" x2=\"{:.2f}\" y2=\"{:.2f}\" stroke=\"#e3e3e3\"/>\n", L, y, L + pw, y);
     o += fmt::format("<text x=\"{:.2f}\" y=\"{:.2f}\" text-anchor=\"end\">{}</text>\n", L - 6, y + 4,

@@ -2,10 +2,9 @@
 
 #include <fmt/format.h>
 
-#include <fstream>
-#include <sstream>
-
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
+#include "io/json_text.hpp"
 #include "evaluator/results_json.hpp"
 
 namespace unihm {
@@ -147,17 +146,7 @@ ResultsFile parse_results(const json& doc, const std::string& source) {
 }
 
 ResultsFile load_results_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the results file");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  json doc;
-  try {
-    doc = json::parse(buf.str());
-  } catch (const json::parse_error& e) {
-    throw InputError(path, "", fmt::format("not JSON ({})", e.what()));
-  }
-  return parse_results(doc, path);
+  return parse_results(parse_ordered_json_text(read_input_file(path), path), path);
 }
 
 std::vector<ResultsFile> load_results_files(const std::vector<std::string>& paths) {

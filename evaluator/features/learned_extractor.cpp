@@ -8,6 +8,7 @@
 
 #include "evaluator/features/humanml3d.hpp"
 #include "io/input_error.hpp"
+#include "io/json_text.hpp"
 #include "evaluator/features/caption_tagger.hpp"
 #include "model/safetensors.hpp"
 
@@ -21,7 +22,12 @@ std::optional<WordVectorizer> vocabulary_in_file(const std::string& path) {
   auto words = file.metadata().find("text_vocab.words");
   if (!file.has("text_vocab.vectors") || words == file.metadata().end()) return std::nullopt;
   const auto& info = file.require_rank("text_vocab.vectors", 2);
-  auto list = nlohmann::json::parse(words->second).get<std::vector<std::string>>();
+  const nlohmann::json parsed = parse_json_text(words->second, path, "text_vocab.words");
+  std::vector<std::string> list;
+  for (const auto& w : parsed.is_array() ? parsed : nlohmann::json::array({nullptr})) {
+    if (!w.is_string()) throw InputError(path, "text_vocab.words", "must be a JSON list of strings");
+    list.push_back(w.get<std::string>());
+  }
   if (static_cast<std::int64_t>(list.size()) != info.shape[0])
     throw WeightFileError(path, "text_vocab.vectors", "row count differs from the words in the metadata");
   return WordVectorizer(file.to_float32("text_vocab.vectors"), static_cast<int>(info.shape[1]), std::move(list));

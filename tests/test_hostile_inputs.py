@@ -1,0 +1,237 @@
+"""Hostile files through the CLI, under a virtual-memory limit: every one is exit 2 with a message that
+names the file, and none allocates what its header claims (under `ulimit -v` such an allocation would
+end in std::bad_alloc, exit 3). The files are built here, small, each the shape of a defect once found
+(issue "hostile files and every machine"). A generous timeout guards against a reader that spins."""
+import json
+import resource
+import sqlite3
+import struct
+import zlib
+
+import numpy as np
+import pytest
+
+import subprocess
+
+# Far below what the hostile headers declare (6 GiB, 4.3 GB, 2^63 rows), far above what the tool
+# needs to refuse them (OpenMP and Embree reserve some address space at start-up).
+MEMORY_LIMIT = 3 << 30
+TIMEOUT = 120
+
+
+def limited():
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+
+
+def run(cli, *args):
+    return subprocess.run([cli, *map(str, args)], capture_output=True, text=True, timeout=TIMEOUT,
+                          preexec_fn=limited)
+
+
+def assert_refused(r, path):
+    assert r.returncode == 2, f"exit {r.returncode}: {r.stderr}"
+    assert path.name in r.stderr, r.stderr
+
+
+# ---------------------------------------------------------------------------- zip by hand
+def zip_one(name, data, method, size, crc=0, zip64=False):
+    """A one-member zip whose headers declare `size` uncompressed bytes for `data` (stored or deflated)."""
+    name = name.encode()
+    extra_local = extra_central = b""
+    size32, comp32 = size, len(data)
+    if zip64:
+        extra_local = extra_central = struct.pack("<HHQQ", 1, 16, size, len(data))
+        size32 = comp32 = 0xFFFFFFFF
+    local = struct.pack("<IHHHHHIIIHH", 0x04034B50, 45 if zip64 else 20, 0, method, 0, 0x21, crc, comp32, size32,
+                        len(name), len(extra_local)) + name + extra_local + data
+    central = struct.pack("<IHHHHHHIIIHHHHHII", 0x02014B50, 45 if zip64 else 20, 45 if zip64 else 20, 0, method, 0,
+                          0x21, crc, comp32, size32, len(name), len(extra_central), 0, 0, 0, 0, 0) + name + extra_central
+    eocd = struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, 1, 1, len(central), len(local), 0)
+    return local + central + eocd
+
+
+def deflate_zeros(total, chunk=1 << 20):
+    """A raw deflate stream of `total` zero bytes, made fast: full-flushed blocks reference nothing before
+    them, so one compressed chunk can be repeated."""
+    c = zlib.compressobj(9, zlib.DEFLATED, -15)
+    block = c.compress(bytes(chunk)) + c.flush(zlib.Z_FULL_FLUSH)
+    tail = zlib.compressobj(9, zlib.DEFLATED, -15).flush(zlib.Z_FINISH)
+    return block * (total // chunk) + tail
+
+
+def npy_bytes(array):
+    import io
+    buf = io.BytesIO()
+    np.save(buf, array)
+    return buf.getvalue()
+
+
+@pytest.fixture(scope="module")
+def npz_files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hostile_npz")
+    member = npy_bytes(np.zeros(200, np.float32))
+    files = {
+        "declares_6gib": zip_one("joints.npy", zlib.compress(member)[2:-4], 8, 6 << 30, zip64=True),
+        "declares_512gib": zip_one("joints.npy", zlib.compress(member)[2:-4], 8, 512 << 30, zip64=True),
+        "declares_2pow64": zip_one("joints.npy", zlib.compress(member)[2:-4], 8, (1 << 64) - 1, zip64=True),
+        "stored_6gib": zip_one("joints.npy", member, 0, 6 << 30, zlib.crc32(member), zip64=True),
+        # 4.3 GB of zeros in about 4 MB, declared truthfully (above the default 4 GiB cap) ...
+        "bomb_4g3": zip_one("joints.npy", deflate_zeros(4300 << 20), 8, 4300 << 20, zip64=True),
+        # ... and declared as 1 kB: inflating must stop there.
+        "bomb_small_claim": zip_one("joints.npy", deflate_zeros(4300 << 20), 8, 1024),
+    }
+    paths = {}
+    for name, data in files.items():
+        paths[name] = d / f"{name}.npz"
+        paths[name].write_bytes(data)
+    return paths
+
+
+@pytest.mark.parametrize("name", ["declares_6gib", "declares_512gib", "declares_2pow64", "stored_6gib", "bomb_4g3",
+                                  "bomb_small_claim"])
+def test_hostile_npz_is_exit_2_without_the_allocation(cli, npz_files, name):
+    path = npz_files[name]
+    r = run(cli, "score", "--gt", path, "--gen", path, "--features", "kinetic", "--replications", "2", "--quiet")
+    assert_refused(r, path)
+    assert "joints" in r.stderr or "cannot open .npz" in r.stderr
+
+
+def test_max_input_bytes_is_documented_and_applies(cli, npz_files, tmp_path):
+    assert "--max-input-bytes" in subprocess.run([cli, "--help"], capture_output=True, text=True).stdout
+    small = tmp_path / "small.npz"
+    np.savez(small, joints=np.zeros((4, 8, 22, 3), np.float32))
+    r = run(cli, "score", "--gt", small, "--gen", small, "--max-input-bytes", "1k", "--quiet")
+    assert_refused(r, small)
+    assert "--max-input-bytes" in r.stderr
+    r = run(cli, "--max-input-bytes", "lots", "table", small)
+    assert r.returncode == 2 and "--max-input-bytes" in r.stderr
+
+
+# ---------------------------------------------------------------------------- JSON
+HOSTILE_JSON = {  # (the texts stay out of the test ids: pytest puts an id in the environment)
+    "huge_number.json": '{"format": "unihm-eval results", "format_version": 1, "rows": [7e777]}',
+    "deep.json": "[" * 100000 + "]" * 100000,
+    "deep_object.json": '{"a":' * 100000 + "1" + "}" * 100000,
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOSTILE_JSON))
+@pytest.mark.parametrize("verb", ["table", "report", "track"])
+def test_hostile_results_json_is_exit_2(cli, tmp_path, name, verb):
+    path = tmp_path / name
+    path.write_text(HOSTILE_JSON[name])
+    db = tmp_path / "history.sqlite"
+    args = {"table": ["table", path], "report": ["report", path, "--out", tmp_path / "r.html"],
+            "track": ["track", "add", "--db", db, path, "--commit", "abc", "--no-verify-commit"]}[verb]
+    assert_refused(run(cli, *args), path)
+    assert not (tmp_path / "r.html").exists() and not db.exists()
+
+
+# ---------------------------------------------------------------------------- history databases
+def history_db(path, schema):
+    con = sqlite3.connect(path)
+    con.executescript(schema)
+    con.commit()
+    con.close()
+    return path
+
+
+HISTORY_TABLES = """CREATE TABLE schema_version(version, application);
+INSERT INTO schema_version VALUES (1, 'unihm-eval history');
+CREATE TABLE runs(id, "commit", added_utc, dataset, tool_version, results_sha256, protocol, n_rows);
+CREATE TABLE rows(id, run, position, model, ground_truth);
+CREATE TABLE row_metrics(row, metric, direction, unit, mean, ci95, replications);
+CREATE TABLE "values"(row, metric, replication, value);"""
+
+
+@pytest.mark.parametrize("kind", ["foreign", "missing_column", "future_format", "not_sqlite"])
+@pytest.mark.parametrize("verb", ["check", "plot"])
+def test_hostile_history_is_exit_2(cli, tmp_path, kind, verb):
+    path = tmp_path / f"{kind}.sqlite"
+    if kind == "foreign":
+        history_db(path, "CREATE TABLE schema_version(version, application);"
+                         "INSERT INTO schema_version VALUES (1, 'unihm-eval history'); CREATE TABLE runs(x);")
+    elif kind == "missing_column":
+        history_db(path, HISTORY_TABLES.replace("position, model,", "position,"))
+    elif kind == "future_format":
+        history_db(path, HISTORY_TABLES)
+        data = bytearray(path.read_bytes())
+        data[18:20] = b"\x03\x03"  # file format read/write versions SQLite does not know
+        path.write_bytes(bytes(data))
+    else:
+        path.write_bytes(b"SQLite format 3\x00" + bytes(range(256)) * 16)
+    args = ["track", verb, "--db", path, "--metric", "fid"]
+    args += ["--against", "previous"] if verb == "check" else ["--out", tmp_path / "p.svg"]
+    r = run(cli, *args)
+    assert_refused(r, path)
+    assert "internal error" not in r.stderr
+
+
+# ---------------------------------------------------------------------------- PLY meshes and shards
+def small_set(path, n=12, frames=60, seed=0, objects=False):
+    """A motion set of random walks (enough for the protocol with kinetic features), optionally HOI."""
+    rng = np.random.default_rng(seed)
+    joints = np.cumsum(rng.normal(scale=0.01, size=(n, frames, 22, 3)), axis=1).astype(np.float32)
+    joints[..., 1] += np.linspace(0, 1.6, 22, dtype=np.float32)  # a body's height, feet near the floor
+    arrays = dict(joints=joints, lengths=np.full(n, frames, np.int64), fps=np.float64(20.0),
+                  texts=np.array([[f"a person walks {i}"] for i in range(n)]))
+    if objects:
+        arrays.update(object_name=np.array(["box"] * n), object_trans=np.zeros((n, frames, 3), np.float32),
+                      object_rot=np.tile(np.eye(3, dtype=np.float32), (n, frames, 1, 1)))
+    np.savez(path, **arrays)
+    return path
+
+
+@pytest.fixture(scope="module")
+def sets(tmp_path_factory):
+    d = tmp_path_factory.mktemp("hostile_sets")
+    for name, seed in (("test", 0), ("gen", 1)):
+        small_set(d / f"{name}.npz", seed=seed)
+        small_set(d / f"hoi_{name}.npz", seed=seed, objects=True)
+    return d
+
+
+PLY_HEAD = "ply\nformat {fmt} 1.0\n"
+PLY_FLOAT_VERTEX = "element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n"
+PLY_FACE = "element face {n}\nproperty list uchar {t} vertex_indices\n"
+
+
+def hostile_ply(kind):
+    if kind == "rows_of_nothing":  # used to spin forever
+        return (PLY_HEAD.format(fmt="ascii") + "element nothing 9223372036854775807\n" + PLY_FLOAT_VERTEX.format(n=3)
+                + PLY_FACE.format(n=1, t="int") + "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").encode()
+    if kind in ("vertices_1e10", "vertices_overflow"):  # used to reserve before reading
+        n = 10 ** 10 if kind == "vertices_1e10" else 3074457345618258603
+        return (PLY_HEAD.format(fmt="binary_little_endian") + PLY_FLOAT_VERTEX.format(n=n)
+                + PLY_FACE.format(n=1, t="int") + "end_header\n").encode() + bytes(64)
+    value = {"index_1e300": 1e300, "index_nan": float("nan")}[kind]  # used to be cast before refused
+    head = (PLY_HEAD.format(fmt="binary_little_endian") + PLY_FLOAT_VERTEX.format(n=3)
+            + PLY_FACE.format(n=1, t="double") + "end_header\n").encode()
+    return head + struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<B3d", 3, 0, 1, value)
+
+
+@pytest.mark.parametrize("kind", ["rows_of_nothing", "vertices_1e10", "vertices_overflow", "index_1e300", "index_nan"])
+def test_hostile_ply_object_is_exit_2(cli, sets, tmp_path, kind):
+    objects = tmp_path / "objects"
+    objects.mkdir()
+    (objects / "box.ply").write_bytes(hostile_ply(kind))
+    r = run(cli, "score", "--gt", sets / "hoi_test.npz", "--gen", sets / "hoi_gen.npz", "--features", "kinetic",
+            "--replications", "2", "--quiet", "--objects", objects)
+    assert r.returncode == 2, f"exit {r.returncode}: {r.stderr}"
+    assert ".ply" in r.stderr and str(objects) in r.stderr, r.stderr
+
+
+def test_merge_refuses_shards_of_other_widths(cli, sets, tmp_path):
+    gt, gen = sets / "test.npz", sets / "gen.npz"
+    common = ["--gt", gt, "--gen", gen, "--features", "kinetic", "--replications", "2", "--quiet"]
+    for i in range(2):
+        r = run(cli, "score", *common, "--shard", f"{i}/2", "--out", tmp_path / f"s{i}.npz")
+        assert r.returncode == 0, r.stderr
+    shard = dict(np.load(tmp_path / "s1.npz"))
+    for key in [k for k in shard if k.startswith(("motion_", "text_"))]:
+        shard[key] = np.ascontiguousarray(shard[key][:, :-1])  # one column narrower
+    narrow = tmp_path / "narrow.npz"
+    np.savez(narrow, **shard)
+    r = run(cli, "merge", tmp_path / "s0.npz", narrow, *common)
+    assert_refused(r, narrow)
+    assert "width" in r.stderr
