@@ -19,6 +19,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -118,9 +119,50 @@ struct TraceSqrtResult {
 // Fast path: when S1 has a Cholesky factor S1 = L L^T (positive definite to working precision),
 // W = L serves the same purpose (L^T S2 L is similar to S1 S2 too) and costs a fraction of the
 // eigendecomposition. Cholesky is backward stable when it completes, so this is as accurate as the
-// eigen route; a non-positive pivot (singular or indefinite S1) falls back to the eigen route.
+// eigen route; a non-positive pivot (singular or indefinite S1) falls back to nuclear_norm_route.
 // Smallest squared Cholesky pivot, relative to S1's largest variance, for the fast path.
 constexpr double kCholeskyPivotFloor = 1e-6;
+
+// A PSD square root factor H (H H^T = S) from the symmetric eigenproblem, negative eigenvalues
+// clamped (their size recorded in `out`).
+bool half_factor(const MatD& s, MatD& h, TraceSqrtResult& out) {
+  Eigen::SelfAdjointEigenSolver<MatD> es(s, Eigen::ComputeEigenvectors);
+  if (es.info() != Eigen::Success) return false;
+  Eigen::VectorXd l = es.eigenvalues();
+  const double top = max_abs(l);
+  for (Eigen::Index i = 0; i < l.size(); ++i) {
+    if (l[i] < 0) {
+      out.clamped += -l[i];
+      if (top > 0) out.worst_relative = std::max(out.worst_relative, -l[i] / top);
+      l[i] = 0;
+    }
+  }
+  h = es.eigenvectors() * l.cwiseSqrt().asDiagonal();
+  return true;
+}
+
+// Singular or ill-conditioned S1: tr sqrtm(S1 S2) is the nuclear norm of H2^T H1 (the sum of its
+// singular values), with H1, H2 the eigen square-root factors. The route through the eigenvalues of
+// W^T S2 W would take square roots of its near-zero eigenvalues, turning their absolute round-off
+// eps |S1| |S2| into errors of sqrt(eps |S1| |S2|) that differ from CPU to CPU; singular values carry
+// their round-off (eps |H1| |H2|) unamplified into the sum.
+TraceSqrtResult nuclear_norm_route(const MatD& s1, const MatD& s2) {
+  TraceSqrtResult out;
+  MatD h1, h2, a;
+  if (!half_factor(s1, h1, out) || !half_factor(s2, h2, out)) {
+    out.finite = false;
+    return out;
+  }
+  blocked_transpose_product(h2, h1, a);  // H2^T H1
+  if (!all_finite(a)) {
+    out.finite = false;
+    return out;
+  }
+  Eigen::BDCSVD<MatD> svd(a);
+  out.trace = svd.singularValues().sum();
+  out.finite = std::isfinite(out.trace);
+  return out;
+}
 
 TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
   TraceSqrtResult out;
@@ -131,28 +173,12 @@ TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
   if (use_cholesky) {
     w = llt.matrixL();
     // Cholesky's backward error (n eps |S1|) reaches the product's near-zero eigenvalues, whose
-    // square roots magnify it; with a tiny pivot (near-singular S1) the eigen route is more accurate.
+    // square roots magnify it; with a tiny pivot (near-singular S1) the nuclear-norm route is more accurate.
     const double floor = kCholeskyPivotFloor * s1.diagonal().maxCoeff();
     for (Eigen::Index i = 0; i < n && use_cholesky; ++i)
       use_cholesky = std::isfinite(w(i, i)) && w(i, i) * w(i, i) > floor;
   }
-  if (!use_cholesky) {
-    Eigen::SelfAdjointEigenSolver<MatD> es1(s1, Eigen::ComputeEigenvectors);
-    if (es1.info() != Eigen::Success) {
-      out.finite = false;
-      return out;
-    }
-    Eigen::VectorXd l1 = es1.eigenvalues();
-    const double max1 = max_abs(l1);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      if (l1[i] < 0) {
-        out.clamped += -l1[i];
-        if (max1 > 0) out.worst_relative = std::max(out.worst_relative, -l1[i] / max1);
-        l1[i] = 0;
-      }
-    }
-    w = es1.eigenvectors() * l1.cwiseSqrt().asDiagonal();
-  }
+  if (!use_cholesky) return nuclear_norm_route(s1, s2);
   MatD t;
   blocked_product(s2, w, t);  // S2 W
   MatD m;

@@ -229,12 +229,40 @@ def test_numpy_random_state_streams(seed):
         np.random.RandomState(seed).randint(0, 2**40 + 1, size=4, dtype=np.int64).tolist()
 
 
+def nuclear_norm_bound(s1, s2):
+    """How far a float64 evaluation of tr sqrtm(S1 S2) by the nuclear-norm route (unihm-eval's route
+    when S1 is singular: H_k = V_k diag(sqrt(l_k)) from eigh(S_k), then the singular values of H2^T H1)
+    may land from the exact value, on any CPU, to first order in eps.
+
+    - eigh is backward stable: each eigenvalue l of S_k is off by at most delta_k = n eps |S_k|, so the
+      column sqrt(l) u of H_k is off by g(l) = sqrt(l + delta_k) - sqrt(max(l - delta_k, 0)) in length;
+      that column meets the other factor as |H_other^T u| = sqrt(u^T S_other u), so it moves the
+      singular values by at most g(l) sqrt(u^T S_other u) in sum. For a null direction the two
+      covariances share (the features' linear dependencies), u^T S_other u is ~0: no sqrt(eps) term.
+    - the product H2^T H1 and the SVD (backward stable, then Weyl's inequality per singular value)
+      add at most 2 n^2 eps |H1| |H2| to the sum.
+    FID carries the trace twice. Which way each rounding goes depends on the CPU (-march=native:
+    vector widths, fused multiply-adds); the bound does not."""
+    n, eps = s1.shape[0], np.finfo(np.float64).eps
+    total = 0.0
+    for s, other in ((s1, s2), (s2, s1)):
+        lam, u = np.linalg.eigh(s)
+        delta = n * eps * np.abs(lam).max()
+        g = np.sqrt(np.clip(lam, 0, None) + delta) - np.sqrt(np.clip(lam - delta, 0, None))
+        reach = np.sqrt(np.clip(np.einsum("ij,jk,ki->i", u.T, other, u), 0, None))
+        total += float(np.sum(g * reach))
+    total += 2 * n * n * eps * np.sqrt(np.linalg.norm(s1, 2) * np.linalg.norm(s2, 2))
+    return 2 * total
+
+
 def test_fid_near_identical_singular():
     """Two crop passes of the same motions: rank-deficient, nearly equal covariances, FID ~ 0.005.
 
     tr sqrtm(S1 S2) is the nuclear norm of S2^(1/2) S1^(1/2); its singular values carry no square-root
-    amplification of round-off, so that route is the accurate value here. unihm_eval must be within
-    5e-7 of it; scipy's sqrtm route is printed for the record (it is off by about 3e-6)."""
+    amplification of round-off, so that route is the accurate value, and unihm_eval takes it when S1 is
+    singular. It must be within nuclear_norm_bound (about 1e-10 here). The former eigenvalue route met
+    the square roots of near-zero eigenvalues and was off by 3.5e-8 to 6.7e-7 depending on the CPU;
+    scipy's sqrtm route is printed for the record (it is off by about 3e-6)."""
     import unihm_eval
     from reference import protocol, t2m_metrics as t2m
 
@@ -253,10 +281,18 @@ def test_fid_near_identical_singular():
         return v * np.sqrt(np.clip(w, 0, None))
 
     diff = (m1 - m2).astype(np.float32)
-    accurate = (float(diff.dot(diff)) + np.trace(s1) + np.trace(s2)
-                - 2 * np.linalg.svd(half(s2).T @ half(s1), compute_uv=False).sum())
+    singular_values = np.linalg.svd(half(s2).T @ half(s1), compute_uv=False)
+    accurate = float(diff.dot(diff)) + np.trace(s1) + np.trace(s2) - 2 * singular_values.sum()
+    # Both sides evaluate the same formula: each may be off by the rounding bound of the trace, of the
+    # float32 |mu1 - mu2|^2 (n eps32 |diff|^2, whatever the summation order) and of tr S (n eps tr S).
+    n = len(diff)
+    one_side = (nuclear_norm_bound(s1, s2) + n * np.finfo(np.float32).eps * float(diff.astype(np.float64) @ diff)
+                + n * np.finfo(np.float64).eps * (np.trace(s1) + np.trace(s2)))
+    bound = 2 * one_side
     ours = unihm_eval.frechet_distance(m1, s1, m2, s2)
     scipy_route = t2m.calculate_frechet_distance(m1, s1, m2, s2)
-    print(f"accurate {accurate:.10f} ours {ours:.10f} scipy {scipy_route:.10f}")
-    assert abs(ours - accurate) < 5e-7
+    print(f"accurate {accurate:.10f} ours {ours:.10f} (off by {abs(ours - accurate):.2g}, bound {bound:.2g}) "
+          f"scipy {scipy_route:.10f}")
+    assert bound < 1e-5 * accurate  # a bound that means something at FID ~ 0.005
+    assert abs(ours - accurate) < bound
     assert abs(scipy_route - accurate) < 1e-5
