@@ -49,10 +49,11 @@ def test_sample_writes_a_motion_set_that_scores(cli, files, tmp_path):
     first = sampler.sample([texts[0]], seed=1, frames=50)
     np.testing.assert_array_equal(s["joints"][0, :50], first["joints"][0])
     assert not np.array_equal(s["joints"][1, :60], py["joints"])  # index 1, not index 0, keys prompt 1's noise
-    # scores (weight-free features; the set against itself)
+    # scores (weight-free features; the set against itself). The test sampler's weights are random, so its
+    # bodies are not plausible (bone lengths follow no skeleton): the checks are bypassed, not loosened.
     res = tmp_path / "r.json"
     r = run(cli, "score", "--gt", out, "--gen", out, "--features", "kinetic", "--replications", 2, "--batch-size", 4,
-            "--diversity-times", 3, "--out", res, "--quiet")
+            "--diversity-times", 3, "--out", res, "--quiet", "--no-plausibility-check")
     assert r.returncode == 0, r.stderr
     metrics = json.loads(res.read_text())["rows"][0]["metrics"]
     assert "fid" in metrics and np.isfinite(metrics["fid"]["mean"])
