@@ -13,8 +13,21 @@ option(UNIHM_BUILD_TESTS "Build the Catch2 tests" ON)
 option(UNIHM_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(UNIHM_BUILD_PYTHON "Build the Python module unihm_eval" ON)
 
+option(UNIHM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/test_sanitizers.sh)" OFF)
+option(UNIHM_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies UNIHM_SANITIZE)" OFF)
+
 if(UNIHM_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(UNIHM_SANITIZE OR UNIHM_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(UNIHM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "UNIHM_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage feedback in every library
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # GCC 12's AVX-512 headers build their "undefined" registers as `__m512 __Y = __Y;`, which its own
@@ -119,6 +132,10 @@ if(UNIHM_BUILD_TESTS)
   add_library(embree_ray_mask_shim MODULE ${PROJECT_SOURCE_DIR}/tests/reference/embree_ray_mask_shim.cpp)
   target_link_libraries(embree_ray_mask_shim PRIVATE embree ${CMAKE_DL_LIBS})
   set_target_properties(embree_ray_mask_shim PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+endif()
+
+if(UNIHM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(UNIHM_BUILD_BENCH)

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses (tests/fuzz, clang + ASan + UBSan, into build-sanitize) and runs each
+# for the given seconds from its committed seed corpus (tests/fuzz/corpus/<name>), then prints the
+# executions and coverage per harness. A finding (crash, sanitizer report, leak, timeout, any exception
+# but the documented refusal) is saved to build-sanitize/fuzz-findings/ and makes the exit status 1.
+#   bash scripts/fuzz.sh [seconds-per-harness (default 60)] [harness names, e.g. ply npz_motion_set]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"
+shift || true
+build="${UNIHM_SANITIZE_BUILD_DIR:-build-sanitize}"
+source scripts/sanitize_build.sh  # configures $build (clang-14, -O1, ASan + UBSan + fuzzer coverage)
+
+names=("$@")
+if [ ${#names[@]} -eq 0 ]; then
+  for src in tests/fuzz/fuzz_*.cpp; do names+=("$(basename "$src" .cpp | sed 's/^fuzz_//')"); done
+fi
+cmake --build "$build" -j "$(nproc)" --target "${names[@]/#/fuzz_}"
+
+findings="$build/fuzz-findings"
+mkdir -p "$findings"
+status=0
+summary=()
+for name in "${names[@]}"; do
+  work="$build/fuzz-corpus/$name"  # grows; the committed seeds stay as they are
+  mkdir -p "$work"
+  log="$build/fuzz-$name.log"
+  echo "fuzz: $name for ${seconds}s" >&2
+  if ! ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" "$build/fuzz/fuzz_$name" "$work" "tests/fuzz/corpus/$name" \
+      -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 -max_len=1048576 -print_final_stats=1 \
+      -artifact_prefix="$findings/$name-" >"$log" 2>&1; then
+    status=1
+    echo "fuzz: $name FOUND A DEFECT, see $log and $findings/$name-*" >&2
+    tail -n 40 "$log" >&2
+  fi
+  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
+  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1 | grep -o '[0-9]*' || echo "?")
+  summary+=("$(printf '%-18s %12s executions  %6s coverage edges' "$name" "$runs" "$cov")")
+done
+printf '%s\n' "fuzz summary (${seconds}s per harness):" "${summary[@]}"
+exit $status

@@ -1,0 +1,6 @@
+// OBJ meshes (tinyobjloader, then fan triangulation and the mesh checks).
+#include "tests/fuzz/fuzz_mesh.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  return fuzz_mesh(data, size, "object.obj");
+}
