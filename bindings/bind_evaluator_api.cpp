@@ -83,6 +83,10 @@ class PyEvaluator {
       py::gil_scoped_release release;
       ScoreReport report = core_->compute(s);
       report.driver = driver;
+      core_->record_provenance_of(run, features_, make_invocation("python", {"unihm_eval.Evaluator.compute",
+                                                                          "features=" + features_,
+                                                                          "replications=" + std::to_string(replications),
+                                                                          "seed=" + std::to_string(seed)}));
       text = results_to_json(report, run).dump();
     }
     return py::module_::import("json").attr("loads")(text);

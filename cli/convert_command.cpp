@@ -132,7 +132,7 @@ void add_convert_command(CLI::App& app, Action& action) {
   cmd->footer(
       "Adapters (--from) and their inputs, one example each:\n"
       "  mdm        MDM's results.npy (a pickle): converted from Python; the CLI prints the command\n"
-      "             (also DiP's --dynamic_text_path, --unconstrained, the np.savez-wrapped dict)\n"
+      "             (also DiP's dynamic_text_path texts, unconstrained runs, the np.savez-wrapped dict)\n"
       "             unihm-eval convert --from mdm results.npy --out mdm.npz\n"
       "  t2m-gpt    folder of <name>_pred.npy (1, T, 22, 3); captions from <name>.txt or --captions\n"
       "             (a whole-split captions file: names without a motion are skipped and counted)\n"
@@ -147,7 +147,7 @@ void add_convert_command(CLI::App& app, Action& action) {
       "             KIT-ML (21 joints, 251-d, 12.5 fps; keeps 24 <= T < 200) is read from the joints:\n"
       "             unihm-eval convert --from humanml3d KIT-ML/ --split test --out kit_gt.npz\n"
       "  mld        demo.py's samples folder: <task>_<len>_batch<b>_<i>[_<rep>].npy in MLD's index order\n"
-      "             (_ref.npy ground truth skipped; group per repeated prompt), or --allinone's\n"
+      "             (_ref.npy ground truth skipped; group per repeated prompt), or MLD's allinone\n"
       "             <task>_<len>_all.npy (N, R, T, 22, 3); captions from the .txt files beside them\n"
       "             unihm-eval convert --from mld samples_2023/ --out mld.npz\n"
       "  omomo      (or chois) one .npz per sequence (trans, root_orient, pose_body, obj_*), CHOIS's\n"

@@ -28,7 +28,7 @@ struct SampleCliOptions {
   std::string weights, texts, scene, object, waypoints, out, bpe;
   std::vector<std::string> text;  // inline prompts (--text), after the file's
   std::uint64_t seed = 0;
-  int frames = 196, top_k = 0, threads = 0, repeats = 1;
+  int frames = 0, top_k = 0, threads = 0, repeats = 1;
   std::optional<float> guidance, temperature;
   bool greedy = false, top_k_given = false;
 };
@@ -73,14 +73,16 @@ std::vector<PromptSpec> gather_prompts(const SampleCliOptions& o, int max_frames
   if (o.texts.empty() && o.text.empty())
     throw InputError("", "--text", "give prompts with --text \"...\" (repeatable) or --texts FILE (or - for stdin)");
   if (o.repeats < 1) throw InputError("", "--repeats", "must be at least 1");
+  // Without --frames a prompt gets the checkpoint's longest sample (196 frames for the built-in one).
+  const int frames = o.frames > 0 ? o.frames : max_frames;
+  if (frames < 1 || frames > max_frames)
+    throw InputError("", "--frames", fmt::format("{} is outside [1, {}] (the checkpoint's sampler.max_frames)", frames, max_frames));
   std::vector<PromptSpec> prompts;
-  if (o.texts == "-") prompts = read_prompts(std::cin, "<stdin>", o.frames, max_frames);
-  else if (!o.texts.empty()) prompts = read_prompts(o.texts, o.frames, max_frames);
-  if (o.frames < 1 || o.frames > max_frames)
-    throw InputError("", "--frames", fmt::format("{} is outside [1, {}] (the checkpoint's sampler.max_frames)", o.frames, max_frames));
+  if (o.texts == "-") prompts = read_prompts(std::cin, "<stdin>", frames, max_frames);
+  else if (!o.texts.empty()) prompts = read_prompts(o.texts, frames, max_frames);
   for (const auto& t : o.text) {
     if (t.find_first_not_of(" \t") == std::string::npos) throw InputError("", "--text", "an empty prompt");
-    prompts.push_back({t, o.frames, 0});
+    prompts.push_back({t, frames, 0});
   }
   std::vector<PromptSpec> repeated;
   for (const auto& p : prompts)
@@ -186,7 +188,7 @@ void add_sample_command(CLI::App& app, Action& action) {
   cmd->add_option("--repeats", o->repeats, "samples per prompt; > 1 writes `group` for multimodality")->capture_default_str();
   cmd->add_option("--out", o->out, "output motion set (.npz)")->required();
   cmd->add_option("--seed", o->seed, "random seed (noise and token draws), default 0");
-  cmd->add_option("--frames", o->frames, "frames per motion when a line gives none (default 196)");
+  cmd->add_option("--frames", o->frames, "frames per motion when a line gives none (default: the checkpoint's sampler.max_frames, 196 for the built-in)");
   cmd->add_option("--scene", o->scene, "scene occupancy grid .npy (bool/uint8 (nx, ny, nz), y-up)");
   cmd->add_option("--object", o->object, "object mesh (.obj/.ply) in its rest frame");
   cmd->add_option("--waypoints", o->waypoints,

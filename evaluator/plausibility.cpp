@@ -162,8 +162,8 @@ std::vector<std::string> check_plausibility(const MotionSet& set, const std::str
                      fmt::format("{:g} fps, but the ground truth is {:g} fps: pass --resample to resample it to {:g} "
                                  "fps (linear interpolation of joint positions), or give the set at {:g} fps",
                                  set.fps, o.reference_fps, o.reference_fps, o.reference_fps));
-  const SkeletonSpec* spec = skeleton_spec(kNumJoints);
-  if (!spec) return {fmt::format("{}: no plausibility table for {} joints; checks skipped", file, kNumJoints)};
+  const SkeletonSpec* spec = skeleton_spec(set.num_joints);
+  if (!spec) return {fmt::format("{}: no plausibility table for {} joints (KIT-ML positions are checked only for fps); checks skipped", file, set.num_joints)};
   const SetShape m = measure(set, *spec);
   check_joint_order(m, *spec, file);
   check_units(m, *spec, file);

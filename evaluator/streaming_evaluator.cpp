@@ -60,6 +60,14 @@ ScoreReport StreamingEvaluator::compute(const ProtocolSettings& settings, const 
   return run_protocol(gt_, models, *fx_, settings, {}, nullptr, reference_.get());
 }
 
+void StreamingEvaluator::record_provenance_of(RunLabels& labels, const std::string& features_spec,
+                                              Invocation invocation, const std::string& label) const {
+  const MotionSet generated = concatenate_motion_sets(generated_, gt_.fps);
+  const MotionSet mm = concatenate_motion_sets(multimodality_, gt_.fps);
+  const std::vector<ModelInput> models{{label, &generated, multimodality_.empty() ? nullptr : &mm}};
+  record_provenance(labels, features_spec, *fx_, gt_, models, std::move(invocation));
+}
+
 void StreamingEvaluator::reset() {
   generated_.clear();
   multimodality_.clear();

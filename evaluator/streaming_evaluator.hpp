@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "evaluator/reference_embeddings.hpp"
+#include "evaluator/results_json.hpp"
 
 namespace unihm {
 
@@ -23,6 +24,9 @@ class StreamingEvaluator {
   // The ground truth row and one row `label` for the accumulated motions.
   ScoreReport compute(const ProtocolSettings& settings, const std::string& label = "model 0");
   void reset();
+  // The provenance score() records (evaluator identity, sets' hashes, the call), for what compute() scores.
+  void record_provenance_of(RunLabels& labels, const std::string& features_spec, Invocation invocation,
+                            const std::string& label = "model 0") const;
 
   std::int64_t generated_count() const;
   std::int64_t multimodality_count() const;

@@ -533,7 +533,7 @@ def test_pickles_and_torch_files_given_as_motion_sets_say_what_they_are(cli, tmp
     with pytest.raises(ue.InputError, match=r"results\.npy.*a \.npy file, not an \.npz motion set.*convert_mdm"):
         ue.load_motion_set(tmp_path / "results.npy")
     np.savez(tmp_path / "gt.npz", joints=np.zeros((1, 5, 22, 3), np.float32), lengths=np.array([5]), fps=20.0)
-    r = run(cli, "score", "--gt", tmp_path / "gt.npz", "--gen", tmp_path / "results.npy")
+    r = run(cli, "score", "--gt", tmp_path / "gt.npz", "--gen", tmp_path / "results.npy", "--no-plausibility-check")
     assert r.returncode == 2 and "not an .npz motion set" in r.stderr, r.stderr
     (tmp_path / "t2m").mkdir()
     np.save(tmp_path / "t2m" / "a_pred.npy", {"motion": np.zeros(3)})  # a dict where joints belong

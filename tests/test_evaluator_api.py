@@ -114,7 +114,7 @@ def test_bad_batches_are_named(sets):
     with pytest.raises(ue.InputError, match="lengths"):
         ev.update(gen["joints"][:4], gen["lengths"][:3])
     with pytest.raises(ue.InputError, match="joints"):
-        ev.update(gen["joints"][:4, :, :21], gen["lengths"][:4])
+        ev.update(gen["joints"][:4, :, :19], gen["lengths"][:4])
 
 
 def safetensors_vocabulary(path):

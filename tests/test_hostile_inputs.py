@@ -215,15 +215,17 @@ def test_hostile_ply_object_is_exit_2(cli, sets, tmp_path, kind):
     objects = tmp_path / "objects"
     objects.mkdir()
     (objects / "box.ply").write_bytes(hostile_ply(kind))
+    # random walks, not bodies: the plausibility checks would refuse them before the mesh is read
     r = run(cli, "score", "--gt", sets / "hoi_test.npz", "--gen", sets / "hoi_gen.npz", "--features", "kinetic",
-            "--replications", "2", "--quiet", "--objects", objects)
+            "--replications", "2", "--quiet", "--objects", objects, "--no-plausibility-check")
     assert r.returncode == 2, f"exit {r.returncode}: {r.stderr}"
     assert ".ply" in r.stderr and str(objects) in r.stderr, r.stderr
 
 
 def test_merge_refuses_shards_of_other_widths(cli, sets, tmp_path):
     gt, gen = sets / "test.npz", sets / "gen.npz"
-    common = ["--gt", gt, "--gen", gen, "--features", "kinetic", "--replications", "2", "--quiet"]
+    common = ["--gt", gt, "--gen", gen, "--features", "kinetic", "--replications", "2", "--quiet",
+              "--no-plausibility-check"]  # random walks, not bodies
     for i in range(2):
         r = run(cli, "score", *common, "--shard", f"{i}/2", "--out", tmp_path / f"s{i}.npz")
         assert r.returncode == 0, r.stderr
