@@ -3,13 +3,13 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 
 #include "bindings/bindings.hpp"
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
+#include "io/json_text.hpp"
 #include "reports/history.hpp"
 #include "io/text_file.hpp"
 
@@ -32,25 +32,19 @@ py::list values_list(const std::vector<double>& values) {
 // errors and the sha256 to record (of the file's bytes, or of the dict's compact dump).
 std::tuple<json, std::string, std::string> load_results(const py::object& results) {
   if (py::isinstance<py::dict>(results)) {
-    const std::string text = py::module_::import("json").attr("dumps")(results).cast<std::string>();
-    json j = json::parse(text);
-    return {j, "<results dict>", ""};
+    std::string text;
+    try {
+      text = py::module_::import("json").attr("dumps")(results, py::arg("allow_nan") = false).cast<std::string>();
+    } catch (const py::error_already_set& e) {
+      throw InputError("<results dict>", "", std::string("not JSON-serialisable: ") + e.what());
+    }
+    return {parse_json_text(text, "<results dict>"), "<results dict>", ""};
   }
   if (py::isinstance<py::str>(results) || py::hasattr(results, "__fspath__")) {
+    // as `track add` reads it: size-capped, depth-limited, numbers in double range (io/json_text.hpp)
     const std::string path = py::module_::import("os").attr("fspath")(results).cast<std::string>();
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such results file");
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    const std::string bytes = ss.str();
-    json j;
-    try {
-      j = json::parse(bytes);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw InputError(path, "", std::string("not valid JSON: ") + e.what());
-    }
-    return {j, path, sha256_hex(bytes)};
+    const std::string bytes = read_input_file(path);
+    return {parse_json_text(bytes, path), path, sha256_hex(bytes)};
   }
   throw InputError("", "results", "expected a dict or the path of a results JSON");
 }

@@ -7,6 +7,7 @@
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
 #include "io/motion_set.hpp"
 
 namespace py = pybind11;
@@ -16,6 +17,16 @@ namespace unihm::bindings {
 void bind_io(py::module_& m) {
   py::register_exception<unihm::InputError>(m, "InputError", PyExc_ValueError);
 
+  m.def("max_input_bytes", &max_input_bytes,
+        "The largest size any one input file, archive member or declared array may have (bytes; the CLI's "
+        "--max-input-bytes, default 4 GiB). Larger ones are refused with InputError before anything is allocated.");
+  m.def(
+      "set_max_input_bytes",
+      [](std::uint64_t bytes) {
+        if (bytes == 0) throw InputError("", "bytes", "the input limit must be positive");
+        set_max_input_bytes(bytes);
+      },
+      py::arg("bytes"), "Sets max_input_bytes() for this process (the CLI's --max-input-bytes).");
   m.def(
       "load_motion_set",
       [](const std::filesystem::path& path) {

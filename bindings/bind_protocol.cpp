@@ -10,6 +10,9 @@
 #include "bindings/protocol_settings.hpp"
 #include "io/motion_set.hpp"
 #include "evaluator/dataset_defaults.hpp"
+#include "evaluator/plausibility.hpp"
+#include "evaluator/set_conversion.hpp"
+#include "evaluator/set_sizes.hpp"
 #include "evaluator/protocol.hpp"
 #include "evaluator/results_json.hpp"
 #include "evaluator/physical/physical_scoring.hpp"
@@ -61,6 +64,29 @@ PhysicalOptions score_physical_options(const py::handle& ground_truth, const py:
   return p;
 }
 
+// What score() does before scoring, as the CLI (cli/score_command.cpp load_checked): the explicit
+// conversions, then the plausibility checks; warnings are collected for warnings.warn.
+struct SetChecks {
+  SetConversion conversion;
+  bool plausibility = true, resample = false;
+  std::vector<std::string> warnings;
+
+  int gt_joints = 0;
+
+  void apply(MotionSet& set, const std::string& label, double gt_fps) {
+    SetConversion c = conversion;
+    c.resample_fps = resample ? gt_fps : 0.0;
+    convert_motion_set(set, c, label);
+    for (auto& w : check_plausibility(set, label, PlausibilityOptions{plausibility, resample, gt_fps, gt_joints}))
+      warnings.push_back(std::move(w));
+  }
+};
+
+void warn_all(const std::vector<std::string>& warnings) {
+  const py::object warn = py::module_::import("warnings").attr("warn");
+  for (const auto& w : warnings) warn(w, py::module_::import("builtins").attr("UserWarning"), 2);
+}
+
 py::object score(const py::handle& ground_truth, const py::list& generated, py::object labels,
                  py::object multimodality, const std::string& features, int replications, std::uint32_t seed,
                  int batch_size, int diversity_times, int multimodality_times, bool random_crops,
@@ -69,19 +95,33 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
                  const std::string& replay, const std::string& shard, const std::string& shard_out,
                  py::object shards, const py::object& objects, const py::object& scenes, const std::string& body_model,
                  float contact_threshold, bool chois_rotation, const std::string& sdf_grid,
-                 const std::string& scene_out_of_bounds, bool physical) {
-  const MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
+                 const std::string& scene_out_of_bounds, bool physical, const std::string& units,
+                 const std::string& up, bool resample, bool plausibility_check) {
+  SetChecks checks{SetConversion{units, up, 0.0}, plausibility_check, resample, {}};
+  MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
+  checks.apply(gt, label_of(ground_truth, "<ground_truth>"), 0.0);
+  checks.gt_joints = static_cast<int>(gt.num_joints);
   std::vector<MotionSet> gens, mms(generated.size());
   RunLabels run{dataset, commit, label_of(ground_truth, "<dict>"), {}, {}};
   std::vector<ModelInput> models;
   for (std::size_t i = 0; i < generated.size(); ++i) {
     gens.push_back(as_motion_set(generated[i], "<generated " + std::to_string(i) + ">"));
+    checks.apply(gens.back(), label_of(generated[i], "<generated " + std::to_string(i) + ">"), gt.fps);
     run.model_files.push_back(label_of(generated[i], "<dict>"));
   }
   py::list mm_list = multimodality.is_none() ? py::list() : py::list(multimodality);
+  if (mm_list.size() > gens.size())
+    throw InputError("", "multimodality",
+                     fmt::format("{} multimodality sets for {} generated sets: the list is parallel to `generated` "
+                                 "(None where a set has none)", mm_list.size(), gens.size()));
+  if (!labels.is_none() && py::len(labels) != gens.size())
+    throw InputError("", "labels", fmt::format("{} labels for {} generated sets", py::len(labels), gens.size()));
   for (std::size_t i = 0; i < gens.size(); ++i) {
     const bool has_mm = i < mm_list.size() && !mm_list[i].is_none();
-    if (has_mm) mms[i] = as_motion_set(mm_list[i], "<multimodality " + std::to_string(i) + ">");
+    if (has_mm) {
+      mms[i] = as_motion_set(mm_list[i], "<multimodality " + std::to_string(i) + ">");
+      checks.apply(mms[i], label_of(mm_list[i], "<multimodality " + std::to_string(i) + ">"), gt.fps);
+    }
     run.mm_files.push_back(has_mm ? label_of(mm_list[i], "<dict>") : "");
     const std::string label =
         labels.is_none() ? "model " + std::to_string(i) : py::list(labels)[i].cast<std::string>();
@@ -90,6 +130,12 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   ProtocolSettings s = protocol_settings(replications, seed, batch_size, diversity_times, multimodality_times,
                                          random_crops, max_generated, driver);
   run.dataset = apply_dataset(dataset, gt, models, s);
+  auto extractor = [&] {
+    py::gil_scoped_release release;
+    return make_feature_extractor(features, glove_vectors, glove_words);
+  }();
+  for (auto& w : check_set_sizes(gt, models, *extractor, s)) checks.warnings.push_back(std::move(w));
+  warn_all(checks.warnings);
   std::vector<std::string> shard_files;
   if (!shards.is_none())
     for (const auto& p : shards) shard_files.push_back(py::str(py::module_::import("os").attr("fspath")(p)));
@@ -104,13 +150,14 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
                                          "features=" + features, "replications=" + std::to_string(replications),
                                          "seed=" + std::to_string(seed), "batch_size=" + std::to_string(batch_size),
                                          "driver=" + driver, "random_crops=" + std::to_string(random_crops),
-                                         "max_generated=" + std::to_string(max_generated), "replay=" + replay};
+                                         "max_generated=" + std::to_string(max_generated), "replay=" + replay,
+                                         "units=" + units, "up=" + up, "resample=" + std::to_string(resample),
+                                         "plausibility_check=" + std::to_string(plausibility_check)};
   for (std::size_t i = 0; i < run.model_files.size(); ++i)
     call.push_back(fmt::format("generated[{}]={}", i, run.model_files[i]));
   std::string text;
   {
     py::gil_scoped_release release;
-    auto extractor = make_feature_extractor(features, glove_vectors, glove_words);
     if (!shard.empty()) {  // embed one shard; nothing is scored
       if (shard_out.empty()) throw InputError("", "shard_out", "shard= needs shard_out=PATH");
       const ShardSpec spec = parse_shard(shard);
@@ -171,6 +218,7 @@ void bind_protocol(py::module_& m) {
         py::arg("shards") = py::none(), py::arg("objects") = py::none(), py::arg("scenes") = py::none(),
         py::arg("body_model") = "", py::arg("contact_threshold") = 0.05f, py::arg("chois_rotation") = false,
         py::arg("sdf_grid") = "exact", py::arg("scene_out_of_bounds") = "free", py::arg("physical") = true,
+        py::arg("units") = "", py::arg("up") = "y", py::arg("resample") = false, py::arg("plausibility_check") = true,
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
 load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets
@@ -180,7 +228,12 @@ penetration, collision and foot sliding rows are added; meshes from `objects` (d
 ground-truth path), grids from `scenes` (default scenes/); body_model, contact_threshold (m),
 chois_rotation, sdf_grid ('exact' | 'chois256') and scene_out_of_bounds ('free' | 'occupied') are the
 CLI's --body-model, --contact-threshold, --chois-rotation, --sdf-grid and --scene-out-of-bounds. Shards
-(shard=/shard_out=, then shards=) carry them.)doc");
+(shard=/shard_out=, then shards=) carry them.
+Before scoring, as the CLI: every set is converted by units ('mm' | 'cm' | 'm': what the joints are in),
+up ('y' | 'z') and resample (to the ground truth's fps), then checked for plausibility (unit, up axis,
+joint order, fps; plausibility_check=False skips it) and for size (fewer items than the R-precision
+batch, or than 2, raise InputError). Warnings (an unknown skeleton, a singular covariance, missing
+captions) are issued with warnings.warn (UserWarning).)doc");
   m.def("make_synthetic_benchmark", &synthetic_benchmark, py::arg("train_motions") = 2048,
         py::arg("test_motions") = 1024, py::arg("seed") = 2024,
         "The embedded synthetic benchmark: dict(train=..., test=..., train_family=[...], test_family=[...]).");

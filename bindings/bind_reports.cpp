@@ -5,6 +5,7 @@
 
 #include "bindings/bindings.hpp"
 #include "io/input_error.hpp"
+#include "io/json_text.hpp"
 #include "reports/html_report.hpp"
 #include "io/text_file.hpp"
 #include "reports/paper_table.hpp"
@@ -25,7 +26,7 @@ ResultsFile results_item(const py::handle& item, std::size_t index) {
     } catch (const py::error_already_set& e) {
       throw InputError(label, "", fmt::format("not JSON-serialisable: {}", e.what()));
     }
-    return parse_results(nlohmann::ordered_json::parse(text), label);
+    return parse_results(parse_ordered_json_text(text, label), label);
   }
   if (py::isinstance<py::str>(item) || py::hasattr(item, "__fspath__")) {
     const std::string path = py::module_::import("os").attr("fspath")(item).cast<std::string>();
@@ -61,8 +62,10 @@ void bind_reports(py::module_& m) {
   m.def(
       "render_table",
       [](const py::object& results, const std::string& format, const std::string& layout, const py::object& columns,
-         int decimals) {
+         int decimals, bool allow_mixed, bool latex_fit) {
         TableOptions o;
+        o.allow_mixed = allow_mixed;
+        o.latex_fit = latex_fit;
         o.format = parse_table_format(format, "format");
         o.layout = parse_table_layout(layout, "layout");
         o.columns = column_list(columns);
@@ -71,16 +74,21 @@ void bind_reports(py::module_& m) {
         return render_paper_table(files, o);
       },
       py::arg("results"), py::arg("format") = "markdown", py::arg("layout") = "t2m", py::arg("columns") = py::none(),
-      py::arg("decimals") = 3,
+      py::arg("decimals") = 3, py::arg("allow_mixed") = false, py::arg("latex_fit") = false,
       "Paper table of results files, as `unihm-eval table`. results: a list of paths or dicts (results JSON as "
       "json.load returns it; one path or dict also works). format: 'markdown' | 'latex' | 'csv'; layout: 't2m' | "
       "'hoi' | 'scene'; columns: metric names (list or 'fid,diversity') replacing the layout's. The best model value "
       "per column is bold by the metric's direction (diversity: closest to ground truth); the ground-truth row comes "
-      "first and is never marked. Raises InputError (a ValueError) naming the file and the key path.");
+      "first and is never marked. Files whose protocol fingerprints differ (evaluator, driver, crops, batch size, "
+      "replications, seed policy, ground truth) raise InputError naming the files and fields, unless allow_mixed "
+      "(each row then names its evaluator in a note, and each file keeps its own ground-truth row). latex_fit: scale "
+      "the LaTeX tabular to the line width (\\resizebox, needs graphicx). Raises InputError (a ValueError) naming the "
+      "file and the key path.");
   m.def(
       "render_report",
-      [](const py::object& results, const py::object& out, const std::string& title, int decimals) {
+      [](const py::object& results, const py::object& out, const std::string& title, int decimals, bool allow_mixed) {
         ReportOptions o;
+        o.allow_mixed = allow_mixed;
         o.title = title;
         o.decimals = decimals;
         const auto files = results_list(results);
@@ -89,9 +97,11 @@ void bind_reports(py::module_& m) {
         return html;
       },
       py::arg("results"), py::arg("out") = py::none(), py::arg("title") = "unihm-eval report", py::arg("decimals") = 3,
+      py::arg("allow_mixed") = false,
       "Self-contained HTML report (inline CSS and SVG, no JavaScript), as `unihm-eval report`: the table of every "
       "metric present and a bar chart per metric with 95% CI whiskers. Writes `out` when given (nothing is written "
-      "on bad input) and returns the HTML text.");
+      "on bad input) and returns the HTML text. Runs that cannot be compared are refused as in render_table, "
+      "unless allow_mixed.");
   m.def(
       "load_results",
       [](const py::object& path) {
@@ -101,7 +111,7 @@ void bind_reports(py::module_& m) {
             py::module_::import("pathlib").attr("Path")(p).attr("read_bytes")());
       },
       py::arg("path"),
-      "Reads a results JSON file after validating it (format 'unihm-eval results', version 1, every row's metrics "
+      "Reads a results JSON file after validating it (format 'unihm-eval results', version 1 or 2, every row's metrics "
       "with direction, unit, values, mean, ci95); returns it as a dict. Raises InputError naming the key path.");
 }
 

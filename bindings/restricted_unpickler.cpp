@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "io/input_error.hpp"
+#include "io/input_limits.hpp"
 
 namespace py = pybind11;
 
@@ -17,7 +18,7 @@ namespace unihm::bindings {
 namespace {
 
 const char* kReaderSource = R"unihm_py(
-import builtins, collections, importlib, io, pickle, zipfile, _compat_pickle
+import builtins, collections, importlib, io, operator, pickle, struct, zipfile, _compat_pickle
 import gzip, zlib, bz2, lzma
 import numpy as np
 from numpy.lib import format as npformat
@@ -49,10 +50,50 @@ def _latin1_encode(text, encoding="latin1"):
     return text.encode("latin1")
 
 
-_ALLOWED = {("numpy", "ndarray"): np.ndarray, ("numpy", "dtype"): np.dtype,
+_CAP = [1 << 32]  # bytes any one declared size may reach: unihm-eval's --max-input-bytes (set by load)
+
+
+def _check_bytes(n, what):
+    if n > _CAP[0]:
+        raise LoadError("", f"{what} declares {n} bytes, more than the input limit of {_CAP[0]} bytes "
+                            "(--max-input-bytes)")
+
+
+def _check_shape(shape, dtype, what):
+    count = 1
+    for d in (shape if isinstance(shape, (tuple, list)) else (shape,)):
+        if not isinstance(d, (int, np.integer)) or d < 0:
+            raise LoadError("", f"{what}: invalid shape {shape!r}")
+        count *= int(d)
+    _check_bytes(count * np.dtype(dtype).itemsize, what)
+
+
+def _sized(make, what):
+    """bytes(n) and bytearray(n) allocate n zero bytes: n is checked first."""
+    def build(*args, **kwargs):
+        if args and not isinstance(args[0], (str, bytes, bytearray)) and hasattr(type(args[0]), "__index__"):
+            _check_bytes(operator.index(args[0]), what)  # int, bool, numpy integers
+        return make(*args, **kwargs)
+    return build
+
+
+def _ndarray(shape, dtype=float, *args, **kwargs):
+    _check_shape(shape, dtype, "numpy.ndarray")
+    return np.ndarray(shape, dtype, *args, **kwargs)
+
+
+def _reconstruct(subtype, shape, dtype):
+    if subtype is not _ndarray:  # the pickle names numpy.ndarray, which find_class gives as _ndarray
+        raise LoadError("", f"refused: an array of type {subtype!r} (only numpy.ndarray is built)")
+    _check_shape(shape, dtype, "numpy array")
+    return _multiarray._reconstruct(np.ndarray, shape, dtype)
+
+
+_CONSTRUCTORS = {"bytes": _sized(bytes, "bytes(n)"), "bytearray": _sized(bytearray, "bytearray(n)")}
+_ALLOWED = {("numpy", "ndarray"): _ndarray, ("numpy", "dtype"): np.dtype,
             ("collections", "OrderedDict"): collections.OrderedDict, ("_codecs", "encode"): _latin1_encode}
 for _m in ("numpy.core.multiarray", "numpy._core.multiarray"):
-    _ALLOWED[(_m, "_reconstruct")] = _multiarray._reconstruct
+    _ALLOWED[(_m, "_reconstruct")] = _reconstruct
     _ALLOWED[(_m, "scalar")] = _multiarray.scalar
 for _m in ("numpy.core.numeric", "numpy._core.numeric"):
     _ALLOWED[(_m, "_frombuffer")] = _numeric._frombuffer
@@ -86,6 +127,7 @@ def _read_joblib_array(wrapper, f):
         return RestrictedUnpickler(f).load()
     if state.get("numpy_array_alignment_bytes") is not None:  # joblib >= 1.2: padding length, padding
         _read_exact(f, _read_exact(f, 1, "joblib padding")[0], "joblib padding")
+    _check_shape(shape, dtype, "a joblib array")
     count = 1
     for d in shape:
         count *= int(d)
@@ -108,7 +150,7 @@ class RestrictedUnpickler(pickle._Unpickler):
             elif module in _compat_pickle.IMPORT_MAPPING:
                 module = _compat_pickle.IMPORT_MAPPING[module]
         if module == "builtins" and name in _BUILTINS:
-            return getattr(builtins, name)
+            return _CONSTRUCTORS.get(name) or getattr(builtins, name)
         if (module, name) in _ALLOWED:
             return _ALLOWED[(module, name)]
         if (module, name) in _JOBLIB_WRAPPERS:
@@ -128,17 +170,50 @@ class RestrictedUnpickler(pickle._Unpickler):
 
     dispatch[pickle.BUILD[0]] = _load_build
 
+    def _load_bytearray8(self):
+        # pickle's own allocates the declared length before reading; read what is there first
+        (n,) = struct.unpack("<Q", self.read(8))
+        data = self.read(n)
+        if len(data) != n:
+            raise LoadError("", f"truncated bytearray: {len(data)} of {n} bytes")
+        self.append(bytearray(data))
 
-def _read_npy(f, key):
+    dispatch[pickle.BYTEARRAY8[0]] = _load_bytearray8
+
+
+def _read_npy(f, key, size):
+    """`size`: the bytes of the member or file, which the header's shape must not exceed."""
     version = npformat.read_magic(f)
     if version == (1, 0):
         shape, fortran, dtype = npformat.read_array_header_1_0(f)
     else:
         shape, fortran, dtype = npformat.read_array_header_2_0(f)
     if dtype.hasobject:  # np.save of an object array (a dict): pickled after the header
-        return RestrictedUnpickler(f).load()
+        return RestrictedUnpickler(io.BytesIO(_read_limited(f, size))).load()
+    _check_shape(shape, dtype, f"the .npy header of {key}")
+    count = 1
+    for d in shape:
+        count *= d
+    if count * dtype.itemsize > size:
+        raise LoadError(key, f"the .npy header declares shape {shape} of {dtype}, more than the {size} bytes present")
     f.seek(0)
     return npformat.read_array(f, allow_pickle=False)
+
+
+def _read_limited(f, size=None):
+    # in chunks: read(n) would allocate all n bytes before reading any
+    cap = _CAP[0] if size is None else min(size, _CAP[0])
+    parts, total = [], 0
+    while total <= cap:
+        part = f.read(min(1 << 20, cap + 1 - total))
+        if not part:
+            break
+        parts.append(part)
+        total += len(part)
+    if total > cap:
+        raise LoadError("", f"the content is larger than the input limit of {_CAP[0]} bytes (--max-input-bytes)")
+    data = b"".join(parts)
+    return data
 
 
 TORCH_HELP = ("load it in PyTorch and save numpy arrays, e.g. python3 -c \"import torch, numpy as np; "
@@ -153,10 +228,12 @@ def _read_zip(path):
             raise LoadError("", "this is a torch.save archive (a zip holding data.pkl), not a numpy file: "
                                 + TORCH_HELP)
         out = {}
-        for n in names:
+        for info in z.infolist():
+            n = info.filename
             if n.endswith(".npy"):
-                with z.open(n) as f:
-                    out[n[:-4]] = _read_npy(f, n[:-4])
+                _check_bytes(info.file_size, f"the zip member {n}")
+                with z.open(info) as f:
+                    out[n[:-4]] = _read_npy(f, n[:-4], info.file_size)
         if not out:
             raise LoadError("", "a zip archive without .npy members (not an .npz)")
         return out
@@ -167,23 +244,30 @@ _LEGACY_TORCH = bytes.fromhex("8a0a6cfc9c46f9206aa85019")  # torch's legacy magi
 
 def _open_pickle(path, head):
     # joblib.dump(compress=...) writes one of these streams around the pickle
+    # inflating stops at the input limit (a small bomb must not fill memory)
     for magic, module in ((b"\x1f\x8b", gzip), (b"BZh", bz2), (b"\xfd7zXZ", lzma)):
         if head.startswith(magic):
             with module.open(path, "rb") as f:
-                return io.BytesIO(f.read())
+                return io.BytesIO(_read_limited(f))
+    with open(path, "rb") as f:
+        data = _read_limited(f)
     if head[:1] == b"\x78":
-        with open(path, "rb") as f:
-            return io.BytesIO(zlib.decompress(f.read()))
-    return open(path, "rb")
+        z = zlib.decompressobj()
+        data = z.decompress(data, _CAP[0] + 1)
+        if len(data) > _CAP[0]:
+            raise LoadError("", f"the zlib stream inflates past the input limit of {_CAP[0]} bytes (--max-input-bytes)")
+    return io.BytesIO(data)
 
 
-def load(path):
+def load(path, cap):
+    _CAP[0] = cap
     with open(path, "rb") as f:
         head = f.read(16)
+        size = f.seek(0, 2)
     try:
         if head.startswith(b"\x93NUMPY"):
             with open(path, "rb") as f:
-                return _read_npy(f, "<npy>")
+                return _read_npy(f, "<npy>", size)
         if head.startswith(b"PK\x03\x04") or head.startswith(b"PK\x05\x06"):
             return _read_zip(path)
         if head[2:14] == _LEGACY_TORCH:
@@ -223,9 +307,13 @@ std::string describe(const py::handle& obj) {
 py::object load_restricted(const std::string& path, const char* what) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError(path, "", "no such file");
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > max_input_bytes())
+    throw InputError(path, "", fmt::format("{} bytes, more than the input limit of {} bytes (--max-input-bytes)",
+                                           bytes, max_input_bytes()));
   py::dict& ns = reader();
   try {
-    return ns["load"](path);
+    return ns["load"](path, max_input_bytes());
   } catch (py::error_already_set& e) {
     if (e.matches(ns["LoadError"])) {
       py::tuple args = e.value().attr("args");

@@ -156,10 +156,12 @@ std::vector<std::string> pair_mm_files(const ScoreOptions& o) {
 }
 
 // Loads a set, applies --units/--up/--resample, then the plausibility checks.
-MotionSet load_checked(const ScoreOptions& o, const std::string& path, double gt_fps, std::vector<std::string>& warnings) {
+MotionSet load_checked(const ScoreOptions& o, const std::string& path, const MotionSet* gt,
+                       std::vector<std::string>& warnings) {
   MotionSet set = load_motion_set(path);
+  const double gt_fps = gt ? gt->fps : 0.0;
   convert_motion_set(set, SetConversion{o.units, o.up, o.resample ? gt_fps : 0.0}, path);
-  PlausibilityOptions p{!o.no_plausibility_check, o.resample, gt_fps};
+  PlausibilityOptions p{!o.no_plausibility_check, o.resample, gt_fps, gt ? static_cast<int>(gt->num_joints) : 0};
   for (auto& w : check_plausibility(set, path, p)) warnings.push_back(std::move(w));
   return set;
 }
@@ -172,12 +174,12 @@ std::unique_ptr<ScoreInputs> load_score_inputs(const ScoreOptions& o) {
   const std::vector<std::string> mm_files = pair_mm_files(o);
   auto in = std::make_unique<ScoreInputs>();
   in->extractor = make_feature_extractor(o.features, o.glove_vectors, o.glove_words);
-  in->gt = load_checked(o, o.gt, 0.0, in->warnings);
+  in->gt = load_checked(o, o.gt, nullptr, in->warnings);
   in->gens.reserve(o.gen.size());
   in->mms.resize(o.gen.size());
-  for (const auto& path : o.gen) in->gens.push_back(load_checked(o, path, in->gt.fps, in->warnings));
+  for (const auto& path : o.gen) in->gens.push_back(load_checked(o, path, &in->gt, in->warnings));
   for (std::size_t i = 0; i < mm_files.size(); ++i)
-    if (!mm_files[i].empty()) in->mms[i] = load_checked(o, mm_files[i], in->gt.fps, in->warnings);
+    if (!mm_files[i].empty()) in->mms[i] = load_checked(o, mm_files[i], &in->gt, in->warnings);
   in->labels = RunLabels{o.dataset, o.commit, o.gt, o.gen, mm_files};
   for (std::size_t i = 0; i < in->gens.size(); ++i)
     in->models.push_back({gen_label(o, i), &in->gens[i], mm_files[i].empty() ? nullptr : &in->mms[i]});

@@ -12,11 +12,34 @@
 namespace unihm {
 
 namespace {
+// KIT-ML's 21 joints at rest in its own units: Guo et al.'s kit_raw_offsets directions (y-up, +z forward)
+// times bone lengths for a body of height 1000 (KIT-ML's MMM skeleton is normalised to 1 m and stored
+// in millimetres; docs/protocol.md 1.10): limbs from standard anthropometric segment ratios (upper arm
+// 0.186 H, forearm 0.146 H, thigh 0.245 H, shank 0.246 H), torso and feet rounded to the MMM model's.
+std::vector<float> kit_rest_joints() {
+  static const int parents[21] = {-1, 0, 1, 2, 3, 3, 5, 6, 3, 8, 9, 0, 11, 12, 13, 14, 0, 16, 17, 18, 19};
+  static const float dir[21][3] = {{0, 0, 0},  {0, 1, 0},  {0, 1, 0},  {0, 1, 0},  {0, 1, 0},  {1, 0, 0},  {0, -1, 0},
+                                   {0, -1, 0}, {-1, 0, 0}, {0, -1, 0}, {0, -1, 0}, {1, 0, 0},  {0, -1, 0}, {0, -1, 0},
+                                   {0, 0, 1},  {0, 0, 1},  {-1, 0, 0}, {0, -1, 0}, {0, -1, 0}, {0, 0, 1},  {0, 0, 1}};
+  static const float length[21] = {0,  75,  105, 40,  30, 100, 186, 146, 100, 186, 146,
+                                    50, 245, 246, 30,  45, 50,  245, 246, 30,  45};
+  std::vector<float> rest(21 * 3, 0.0f);
+  for (int j = 1; j < 21; ++j)
+    for (int c = 0; c < 3; ++c) rest[3 * j + c] = rest[3 * parents[j] + c] + dir[j][c] * length[j];
+  return rest;
+}
+
 const std::vector<SkeletonSpec>& skeleton_table() {
   static const std::vector<SkeletonSpec> table = {
       {"SMPL 22-joint body (HumanML3D)", 22, std::vector<int>(kSmplParents.begin(), kSmplParents.end()),
-       std::vector<float>(kSmplNeutralRestJoints.begin(), kSmplNeutralRestJoints.end()), "m", 0, 15, {7, 8, 10, 11},
-       {{1, 2}, {4, 5}, {7, 8}, {10, 11}, {13, 14}, {16, 17}, {18, 19}, {20, 21}}},
+       std::vector<float>(kSmplNeutralRestJoints.begin(), kSmplNeutralRestJoints.end()), "m",
+       0, 15, {7, 8, 10, 11},
+       {{1, 2}, {4, 5}, {7, 8}, {10, 11}, {13, 14}, {16, 17}, {18, 19}, {20, 21}},
+       "docs/protocol.md 1.8 order (pelvis, left hip, right hip, spine1, ...)"},
+      {"KIT-ML 21-joint body", 21, {-1, 0, 1, 2, 3, 3, 5, 6, 3, 8, 9, 0, 11, 12, 13, 14, 0, 16, 17, 18, 19},
+       kit_rest_joints(), "mm", 0, 4, {14, 15, 19, 20},
+       {{5, 8}, {6, 9}, {7, 10}, {11, 16}, {12, 17}, {13, 18}, {14, 19}, {15, 20}},
+       "docs/protocol.md 1.10 order (root, spine up to the head, right arm, left arm, right leg, left leg)"},
   };
   return table;
 }
@@ -98,10 +121,9 @@ void check_joint_order(const SetShape& m, const SkeletonSpec& s, const std::stri
   if (r < 0.6 || worst > std::log(1.5))
     throw InputError(file, "joints",
                      fmt::format("bone lengths do not follow the {} (correlation {:.2f} with its bone lengths, left "
-                                 "and right bones differ up to {:.0f}%): joint order? the joints must be in docs/"
-                                 "protocol.md 1.8 order (pelvis, left hip, right hip, spine1, ...); --no-plausibility-"
-                                 "check scores it anyway",
-                                 s.name, r, 100.0 * (std::exp(worst) - 1.0)));
+                                 "and right bones differ up to {:.0f}%): joint order? the joints must be in {}; "
+                                 "--no-plausibility-check scores it anyway",
+                                 s.name, r, 100.0 * (std::exp(worst) - 1.0), s.order));
 }
 
 // Geometric mean of observed / rest bone lengths, against the unit factors.
@@ -157,13 +179,14 @@ std::vector<std::string> check_plausibility(const MotionSet& set, const std::str
                                             const PlausibilityOptions& o) {
   const std::string file = set.source.empty() ? label : set.source;
   if (!o.enabled) return {};
-  if (o.reference_fps > 0 && set.fps != o.reference_fps)
+  const bool same_skeleton = o.reference_joints == 0 || o.reference_joints == set.num_joints;
+  if (o.reference_fps > 0 && same_skeleton && set.fps != o.reference_fps)
     throw InputError(file, "fps",
                      fmt::format("{:g} fps, but the ground truth is {:g} fps: pass --resample to resample it to {:g} "
                                  "fps (linear interpolation of joint positions), or give the set at {:g} fps",
                                  set.fps, o.reference_fps, o.reference_fps, o.reference_fps));
   const SkeletonSpec* spec = skeleton_spec(set.num_joints);
-  if (!spec) return {fmt::format("{}: no plausibility table for {} joints (KIT-ML positions are checked only for fps); checks skipped", file, set.num_joints)};
+  if (!spec) return {fmt::format("{}: no plausibility table for {} joints; checks other than fps skipped", file, set.num_joints)};
   const SetShape m = measure(set, *spec);
   check_joint_order(m, *spec, file);
   check_units(m, *spec, file);

@@ -6,8 +6,8 @@
 // set is refused with the likely cause and the flag that fixes it.
 //
 // The expectations are per skeleton, in a table keyed by joint count: the 22-joint SMPL body of
-// HumanML3D (metres, y-up). Another dataset (e.g. KIT-ML's 21 joints, millimetres by convention) is one
-// more entry with its own native unit, so a KIT set in millimetres passes as it is.
+// HumanML3D (metres, y-up) and KIT-ML's 21 joints (millimetres of a body normalised to 1 m, y-up),
+// each with its own native unit, so a KIT set in millimetres passes as it is.
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,6 +25,7 @@ struct SkeletonSpec {
   int pelvis = 0, head = 0;
   std::vector<int> feet;             // joints whose midpoint is "the feet"
   std::vector<std::pair<int, int>> mirrored;  // (left child joint, right child joint) of mirrored bones
+  std::string order;                 // where the joint order is written down, for the refusal
 };
 
 // The table; nullptr when no entry has this many joints (the checks are then skipped with a warning).
@@ -37,6 +38,7 @@ struct PlausibilityOptions {
   bool enabled = true;       // false: --no-plausibility-check
   bool resample = false;     // an fps other than the ground truth's is resampled, not refused
   double reference_fps = 0;  // the ground truth's; 0 for the ground truth itself
+  int reference_joints = 0;  // the ground truth's; another count skips the fps check (the dataset check names it)
 };
 
 // Throws InputError(file, key, cause and fix) when `set` fails a check; `label` names it when it has no

@@ -31,8 +31,9 @@ MotionSet resample_motion_set(const MotionSet& set, double fps) {
   out.max_frames = 1;
   for (std::int64_t i = 0; i < set.num_motions; ++i)
     out.lengths[i] = static_cast<std::int64_t>(std::floor((set.lengths[i] - 1) / step + 1e-9)) + 1;
-  out.max_frames = *std::max_element(out.lengths.begin(), out.lengths.end());
-  out.joints.assign(static_cast<std::size_t>(set.num_motions * out.max_frames * kNumJoints * 3), 0.0f);
+  if (!out.lengths.empty()) out.max_frames = *std::max_element(out.lengths.begin(), out.lengths.end());
+  const int values = static_cast<int>(set.num_joints) * 3;  // per frame: 22 joints (HumanML3D), 21 (KIT-ML)
+  out.joints.assign(static_cast<std::size_t>(set.num_motions * out.max_frames * values), 0.0f);
   for (std::int64_t i = 0; i < set.num_motions; ++i)
     for (std::int64_t k = 0; k < out.lengths[i]; ++k) {
       const double s = k * step;
@@ -42,7 +43,7 @@ MotionSet resample_motion_set(const MotionSet& set, double fps) {
       const float* a = set.frame(i, f0);
       const float* b = set.frame(i, f1);
       float* o = out.frame(i, k);
-      for (int c = 0; c < kNumJoints * 3; ++c) o[c] = static_cast<float>((1.0 - w) * a[c] + w * b[c]);
+      for (int c = 0; c < values; ++c) o[c] = static_cast<float>((1.0 - w) * a[c] + w * b[c]);
     }
   return out;
 }
@@ -50,7 +51,7 @@ MotionSet resample_motion_set(const MotionSet& set, double fps) {
 void convert_motion_set(MotionSet& set, const SetConversion& c, const std::string& label) {
   if (c.up != "y" && c.up != "z") throw InputError("", "--up", fmt::format("'{}' is not an up axis (y or z)", c.up));
   if (!c.units.empty()) {
-    const SkeletonSpec* spec = skeleton_spec(kNumJoints);
+    const SkeletonSpec* spec = skeleton_spec(static_cast<int>(set.num_joints));
     const double factor = metres_per_unit(c.units) / metres_per_unit(spec ? spec->native_unit : "m");
     if (factor != 1.0) {
       refuse_per_frame_extras(set, label, "--units");

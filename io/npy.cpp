@@ -428,6 +428,13 @@ NpyArray parse_npy(const std::uint8_t* bytes, std::size_t size, const std::strin
     std::uint64_t need = 0;  // no bytes in the file bound this allocation: the cap must
     if (__builtin_mul_overflow(static_cast<std::uint64_t>(count), std::uint64_t{4}, &need)) need = ~std::uint64_t{0};
     check_declared_size(need, file, key, fmt::format("'<U0' of shape {}", shape_text(a.shape)));
+    // and each empty string must be paid for by a byte of the file (found by fuzz_npy: a 200-byte
+    // file of shape (1, 66666666) allocated 267 MB); numpy itself writes empty strings as '<U1'
+    if (static_cast<std::uint64_t>(count) > size)
+      throw InputError(file, key,
+                       fmt::format("'<U0' array of shape {}: {} zero-width strings in a file of {} bytes (numpy "
+                                   "writes empty strings as '<U1'; re-save the array)",
+                                   shape_text(a.shape), count, size));
     a.unicode_chars = 1;
     a.data.assign(static_cast<std::size_t>(count) * 4, 0);
   }

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <set>
 
 #include <fcntl.h>
@@ -378,6 +379,35 @@ std::vector<std::int64_t> SafetensorsFile::to_int64(const std::string& name) con
   return out;
 }
 
+namespace {
+// A new file beside `path` under a random name, created with O_EXCL|O_NOFOLLOW: a planted link or an
+// existing file is never followed or reused (model/ stands below io/temp_file.hpp, so this is its own).
+int create_temp_beside(const std::string& path, std::string& temp) {
+  std::random_device entropy;
+  for (int attempt = 0; attempt < 32; ++attempt) {
+    char suffix[24];
+    std::snprintf(suffix, sizeof suffix, ".tmp.%08x%08x", entropy(), entropy());
+    temp = path + suffix;
+    const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd >= 0) return fd;
+    if (errno != EEXIST) break;
+  }
+  throw WeightFileError(path, "", "cannot create a temporary file beside it: " + std::string(std::strerror(errno)));
+}
+
+bool write_all(int fd, const void* data, std::size_t size) {
+  const char* p = static_cast<const char*>(data);
+  while (size > 0) {
+    const ssize_t n = ::write(fd, p, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    p += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+}  // namespace
+
 void save_safetensors(const std::string& path, const std::vector<TensorToWrite>& tensors,
                       const std::map<std::string, std::string>& metadata) {
   nlohmann::json header = nlohmann::json::object();
@@ -408,33 +438,35 @@ void save_safetensors(const std::string& path, const std::vector<TensorToWrite>&
   std::string text = header.dump();
   while ((text.size() + 8) % 8 != 0) text += ' ';
 
-  const std::string temp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream f(temp, std::ios::binary | std::ios::trunc);
-    if (!f) throw WeightFileError(path, "", "cannot write temporary file " + temp);
-    std::uint8_t len[8];
-    const std::uint64_t n = text.size();
-    for (int b = 0; b < 8; ++b) len[b] = static_cast<std::uint8_t>((n >> (8 * b)) & 0xFF);
-    f.write(reinterpret_cast<const char*>(len), 8);
-    f.write(text.data(), static_cast<std::streamsize>(text.size()));
-    std::vector<std::uint16_t> half;
-    for (const auto& t : tensors) {
-      if (t.dtype == SafeDType::F32) {
-        f.write(reinterpret_cast<const char*>(t.values.data()),
-                static_cast<std::streamsize>(t.values.size() * 4));
-      } else {
-        half.resize(t.values.size());
-        for (std::size_t i = 0; i < half.size(); ++i) half[i] = float_to_half(t.values[i]);
-        f.write(reinterpret_cast<const char*>(half.data()),
-                static_cast<std::streamsize>(half.size() * 2));
-      }
-    }
-    f.flush();
-    if (!f) {
-      f.close();
+  std::string temp;
+  const int fd = create_temp_beside(path, temp);
+  const auto put = [&](const void* data, std::size_t size) {
+    if (!write_all(fd, data, size)) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
       std::remove(temp.c_str());
-      throw WeightFileError(path, "", "write failed");
+      throw WeightFileError(path, "", "write failed: " + why);
     }
+  };
+  std::uint8_t len[8];
+  const std::uint64_t n = text.size();
+  for (int b = 0; b < 8; ++b) len[b] = static_cast<std::uint8_t>((n >> (8 * b)) & 0xFF);
+  put(len, 8);
+  put(text.data(), text.size());
+  std::vector<std::uint16_t> half;
+  for (const auto& t : tensors) {
+    if (t.dtype == SafeDType::F32) {
+      put(t.values.data(), t.values.size() * 4);
+    } else {
+      half.resize(t.values.size());
+      for (std::size_t i = 0; i < half.size(); ++i) half[i] = float_to_half(t.values[i]);
+      put(half.data(), half.size() * 2);
+    }
+  }
+  if (::close(fd) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(temp.c_str());
+    throw WeightFileError(path, "", "write failed: " + why);
   }
   if (std::rename(temp.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);

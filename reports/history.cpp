@@ -588,9 +588,14 @@ std::string run_commit(sqlite3* db, const std::string& path, std::int64_t run) {
 ConfidenceInterval compared(sqlite3* db, const std::string& path, std::int64_t run, const RowMetric& m,
                             const std::string& metric, const std::string& model) {
   const std::string commit = short_sha(run_commit(db, path, run));
-  if (!std::isfinite(m.mean) || !std::isfinite(m.ci95))
+  if (!std::isfinite(m.mean))
     throw InputError(path, metric, fmt::format("run {} (commit {}) has no value of '{}' for model '{}'", run, commit,
                                                metric, model));
+  if (!std::isfinite(m.ci95))
+    throw InputError(path, metric,
+                     fmt::format("run {} (commit {}) has no 95% interval of '{}' for model '{}' (one replication): a "
+                                 "regression check needs runs scored with --replications 2 or more",
+                                 run, commit, metric, model));
   if (m.direction != "closer_to_gt") return {m.mean, m.ci95};
   const RowMetric g = row_metric(db, path, run, "", true, metric);
   if (!g.found || !std::isfinite(g.mean))

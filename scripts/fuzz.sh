@@ -26,7 +26,10 @@ for name in "${names[@]}"; do
   mkdir -p "$work"
   log="$build/fuzz-$name.log"
   echo "fuzz: $name for ${seconds}s" >&2
-  if ! ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" "$build/fuzz/fuzz_$name" "$work" "tests/fuzz/corpus/$name" \
+  leaks=1
+  [ "$name" = unpickler ] && leaks=0  # the embedded interpreter's allocations live until exit
+  # a small quarantine keeps freed blocks from counting against -rss_limit_mb
+  if ! ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=$leaks:quarantine_size_mb=64}" "$build/fuzz/fuzz_$name" "$work" "tests/fuzz/corpus/$name" \
       -max_total_time="$seconds" -timeout=20 -rss_limit_mb=2560 -max_len=1048576 -print_final_stats=1 \
       -artifact_prefix="$findings/$name-" >"$log" 2>&1; then
     status=1

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer step of the tests (to run after ctest and pytest; scripts/test.sh does not call it yet): a clang build with
+# The sanitizer step of the tests (scripts/test.sh runs it after ctest and pytest): a clang build with
 # AddressSanitizer + UndefinedBehaviorSanitizer (build-sanitize, tests and fuzz harnesses only), the
 # Catch2 suite in it, then a smoke run of every fuzz harness over its seed corpus (default 20 s each).
 #   bash scripts/test_sanitizers.sh            UNIHM_FUZZ_SMOKE_SECONDS=30 to run the harnesses longer
@@ -7,11 +7,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build="${UNIHM_SANITIZE_BUILD_DIR:-build-sanitize}"
 source scripts/sanitize_build.sh
+start=$SECONDS
 cmake --build "$build" -j "$(nproc)" --target unihm_tests
+echo "sanitizers: built in $((SECONDS - start)) s" >&2
 status=0
 # Leak checking is off for the Catch2 run only (third-party thread pools live until exit; not triaged yet);
 # the fuzz harnesses keep it on.
 ASAN_OPTIONS="detect_leaks=0:abort_on_error=1" UBSAN_OPTIONS="print_stacktrace=1" \
   "$build/unihm_tests" --order lex || status=1
+echo "sanitizers: Catch2 suite done at $((SECONDS - start)) s" >&2
 bash scripts/fuzz.sh "${UNIHM_FUZZ_SMOKE_SECONDS:-20}" || status=1
+echo "sanitizers: fuzz smoke done at $((SECONDS - start)) s" >&2
 exit $status

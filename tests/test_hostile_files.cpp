@@ -151,6 +151,16 @@ TEST_CASE("npy: '<U0' of 2^40 empty strings is refused, not allocated", "[hostil
   CHECK_THAT(refusal([&] { unihm::load_npy(path); }), Catch::Contains("u0.npy") && Catch::Contains("--max-input-bytes"));
 }
 
+TEST_CASE("npy: '<U0' of more empty strings than the file has bytes is refused", "[hostile][npy]") {
+  // The minimised fuzz_npy finding: under the cap, but 267 MB allocated for a 200-byte file.
+  const std::string path =
+      write_file("u0_wide.npy", npy_header("{'descr': '<U0', 'fortran_order': False, 'shape': (1, 66666666), }"));
+  CHECK_THAT(refusal([&] { unihm::load_npy(path); }), Catch::Contains("u0_wide.npy") && Catch::Contains("zero-width"));
+  const std::string few =
+      write_file("u0_few.npy", npy_header("{'descr': '<U0', 'fortran_order': False, 'shape': (3,), }"));
+  CHECK(unihm::load_npy(few).to_strings() == std::vector<std::string>{"", "", ""});
+}
+
 TEST_CASE("PLY: huge element counts fail fast, before reserving", "[hostile][mesh]") {
   const std::string tetra =
       "element vertex 4\nproperty float x\nproperty float y\nproperty float z\n"

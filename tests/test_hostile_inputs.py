@@ -2,16 +2,22 @@
 names the file, and none allocates what its header claims (under `ulimit -v` such an allocation would
 end in std::bad_alloc, exit 3). The files are built here, small, each the shape of a defect once found
 (issue "hostile files and every machine"). A generous timeout guards against a reader that spins."""
+import gzip
 import json
+import os
+import pickle
 import resource
 import sqlite3
 import struct
+import subprocess
+import sys
+import zipfile
 import zlib
 
 import numpy as np
 import pytest
 
-import subprocess
+import unihm_eval as ue
 
 # Far below what the hostile headers declare (6 GiB, 4.3 GB, 2^63 rows), far above what the tool
 # needs to refuse them (OpenMP and Embree reserve some address space at start-up).
@@ -237,3 +243,71 @@ def test_merge_refuses_shards_of_other_widths(cli, sets, tmp_path):
     r = run(cli, "merge", tmp_path / "s0.npz", narrow, *common)
     assert_refused(r, narrow)
     assert "width" in r.stderr
+
+
+# ---------------------------------------------------------------------------- the restricted unpickler
+# Found by tests/fuzz/fuzz_unpickler.cpp (the first) and by reading the reader it drives (the others):
+# each declares far more memory than the file holds, and used to be allocated (or inflated) first.
+def pickled_numpy_int(value):
+    return pickle.dumps(np.int64(value), protocol=2)[2:-1]  # the ops that push it, without PROTO and STOP
+
+
+HOSTILE_PICKLES = {
+    "bytearray8_8gib": lambda: b"\x80\x05\x96" + struct.pack("<Q", 8 << 30) + b"abc.",
+    "bytes_of_int": lambda: b"\x80\x02cbuiltins\nbytes\n\x8a\x05\x00\x00\x00\x00\x02\x85R.",
+    "bytearray_of_numpy_int": lambda: b"\x80\x02cbuiltins\nbytearray\n" + pickled_numpy_int(8 << 30) + b"\x85R.",
+    "reconstruct_8g_elements": lambda: b"\x80\x02cnumpy.core.multiarray\n_reconstruct\ncnumpy\nndarray\n"
+                                       b"\x8a\x05\x00\x00\x00\x00\x02\x85C\x01b\x87R.",
+    "gzip_bomb": lambda: gzip.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", compresslevel=1),
+    "zlib_bomb": lambda: zlib.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", 1),
+}
+
+UNPICKLE_SCRIPT = """
+import sys, time
+import unihm_eval as ue
+ue.set_max_input_bytes(64 << 20)  # the bombs inflate to 96 MB
+start = time.perf_counter()
+try:
+    ue.convert_mdm(sys.argv[1])
+except ue.InputError as e:
+    print(f"refused in {time.perf_counter() - start:.2f} s: {e}")
+else:
+    sys.exit("read without error")
+"""
+
+
+@pytest.mark.parametrize("name", sorted(HOSTILE_PICKLES))
+def test_hostile_pickle_is_refused_without_the_allocation(tmp_path, name):
+    path = tmp_path / f"{name}.npy"
+    path.write_bytes(HOSTILE_PICKLES[name]())
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    r = subprocess.run(["/usr/bin/python3", "-c", UNPICKLE_SCRIPT, str(path)], capture_output=True, text=True,
+                       timeout=TIMEOUT, preexec_fn=limited, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "refused" in r.stdout and path.name in r.stdout, r.stdout
+    assert "MemoryError" not in r.stdout, r.stdout  # refused from the declared size, not by running out
+    if "bomb" in name:
+        assert "input limit" in r.stdout, r.stdout
+
+
+def test_npz_member_declaring_more_than_it_holds_is_refused(tmp_path):
+    header = b"{'descr': '<f8', 'fortran_order': False, 'shape': (268435456,), }"
+    member = b"\x93NUMPY\x01\x00" + struct.pack("<H", 118) + header.ljust(117) + b"\n" + bytes(32)
+    path = tmp_path / "object.npz"
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("motion.npy", member)
+    with pytest.raises(ue.InputError, match="more than the 160 bytes present"):
+        ue.convert_mdm(path)
+
+
+@pytest.mark.parametrize("name", ["huge_number", "deep_nesting", "not_json"])
+def test_python_history_add_refuses_hostile_results(tmp_path, name):
+    # History.add read the file with an unchecked json parse: 7e777 escaped as a RuntimeError, 100000
+    # levels overflowed the stack; now it reads as `track add` does.
+    text = {"huge_number": '{"format": "unihm-eval results", "format_version": 2, "x": 7e777}',
+            "deep_nesting": "[" * 100000 + "]" * 100000, "not_json": "{"}[name]
+    path = tmp_path / f"{name}.json"
+    path.write_text(text)
+    history = ue.History(str(tmp_path / "h.sqlite"))
+    with pytest.raises(ue.InputError, match=name):
+        history.add(str(path), commit="0" * 40, verify_commit=False)

@@ -7,6 +7,7 @@ Synthetic motions are at KIT-ML's millimetre scale (pelvis ~560 units above the 
 tolerances are stated in those units; the evaluator's kit_mean/kit_std (the developers' test vectors)
 normalise the feature comparison where they are present."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -443,3 +444,57 @@ def test_mdm_kit_run(tmp_path):
     np.testing.assert_array_equal(s["joints"], joints)
     ue.save_motion_set(tmp_path / "mdm.npz", **s)
     assert ue.load_motion_set(tmp_path / "mdm.npz")["skeleton"] == "kit"
+
+
+# ---------------------------------------------------------------- plausibility checks for KIT-ML sets
+def kit_variant(s, transform):
+    return dict(s, joints=np.ascontiguousarray(transform(s["joints"])).astype(np.float32))
+
+
+@pytest.mark.parametrize("problem,cause", [
+    ("metres", "metres? pass --units m"),
+    ("z-up", "z-up? pass --up z"),
+    ("reversed", "joint order?"),
+])
+def test_kit_sets_are_checked_in_their_own_units(kit_sets, problem, cause):
+    gt, gen = kit_sets
+    transform = {"metres": lambda j: j / 1000.0, "z-up": lambda j: np.stack([j[..., 0], -j[..., 2], j[..., 1]], -1),
+                 "reversed": lambda j: j[:, :, ::-1]}[problem]
+    bad = kit_variant(gen, transform)
+    with pytest.raises(ue.InputError, match=re.escape(cause)) as refused:
+        ue.score(gt, [bad], features="kinetic", replications=2)
+    assert "KIT-ML 21-joint body" in str(refused.value) or problem == "z-up"
+    if problem != "reversed":  # the named fix converts it back to KIT-ML's millimetres, y-up
+        fix = {"metres": {"units": "m"}, "z-up": {"up": "z"}}[problem]
+        res = ue.score(kit_variant(gt, transform), [bad], features="kinetic", replications=2, **fix)
+        assert res["dataset"] == "kit"
+
+
+def test_kit_mean_pose_passes_as_millimetres(kit_stats):
+    """The KIT evaluator's mean features hold the mean root height and root-relative joints (ric) at
+    KIT-ML's own scale: that pose, walked forward, is a KIT set the checks must accept as it is."""
+    mean, _ = kit_stats
+    pose = np.vstack([[0.0, mean[3], 0.0], mean[4:64].reshape(20, 3)])
+    pose[:, 1] -= pose[:, 1].min()
+    t = 40
+    rng = np.random.default_rng(2)
+    joints = pose[None, None] + np.cumsum(rng.normal(0, 5, (48, t, 1, 3)), axis=1) * [1, 0, 1]
+    joints = joints + rng.normal(0, 3, joints.shape)
+    s = {"joints": joints.astype(np.float32), "lengths": np.full(48, t, np.int64), "fps": 12.5}
+    res = ue.score(s, [s], features="kinetic", replications=2)
+    assert res["dataset"] == "kit"
+    with pytest.raises(ue.InputError, match="metres"):
+        ue.score(s, [kit_variant(s, lambda j: j / 1000.0)], features="kinetic", replications=2)
+
+
+def test_kit_set_resampled_to_the_ground_truths_fps(kit_sets):
+    gt, gen = kit_sets
+    fast = dict(gen, fps=25.0)  # twice KIT-ML's 12.5 fps: every second frame survives the resampling
+    with pytest.raises(ue.InputError, match="pass --resample"):
+        ue.score(gt, [fast], features="kinetic", replications=2)
+    res = ue.score(gt, [fast], features="kinetic", replications=2, resample=True)
+    assert res["dataset"] == "kit" and "resample=1" in res["invocation"]["argv"]
+    halved = dict(gen, joints=np.ascontiguousarray(gen["joints"][:, ::2]), lengths=(gen["lengths"] - 1) // 2 + 1)
+    same = ue.score(gt, [halved], features="kinetic", replications=2)
+    assert res["rows"][1]["metrics"]["fid"]["values"] == pytest.approx(same["rows"][1]["metrics"]["fid"]["values"],
+                                                                       rel=1e-6)

@@ -377,3 +377,63 @@ def test_python_score_records_its_call(sets):
     assert "features=kinetic" in res["invocation"]["argv"]
     assert res["inputs"]["ground_truth_sha256"] == sha256(sets / "gt.npz")
     assert res["protocol"]["evaluator"]["name"] == "kinetic features"
+
+
+# ------------------------------------------------------------------ the Python face, as the CLI
+@pytest.mark.parametrize("problem", ["mm", "z-up", "reversed"])
+def test_python_score_runs_the_plausibility_checks(sets, tmp_path, problem):
+    import unihm_eval as ue
+    transform, cause, fix = PROBLEMS[problem]
+    gen = tmp_path / f"py_{problem}.npz"
+    write_body_set(gen, seed=3, transform=transform)
+    with pytest.raises(ue.InputError, match=re.escape(cause)):
+        ue.score(str(sets / "gt.npz"), [str(gen)], features="kinetic", replications=2)
+    if fix:  # the CLI's flag is the keyword of the same name
+        kwargs = {fix[0].lstrip("-"): fix[1]}
+        gt = tmp_path / "py_gt_same.npz"
+        write_body_set(gt, seed=1, transform=transform)
+        res = ue.score(str(gt), [str(gen)], features="kinetic", replications=2, **kwargs)
+        assert f"{fix[0].lstrip('-')}={fix[1]}" in res["invocation"]["argv"]
+    res = ue.score(str(sets / "gt.npz"), [str(gen)], features="kinetic", replications=2, plausibility_check=False)
+    assert res["rows"][1]["metrics"]["fid"]["mean"] > 0
+
+
+def test_python_score_checks_sizes_and_warns(sets, tmp_path):
+    import unihm_eval as ue
+    three = tmp_path / "py_three.npz"
+    write_body_set(three, n=3, seed=4)
+    with pytest.raises(ue.InputError, match="at least 32"):
+        ue.score(str(sets / "gt.npz"), [str(three)], features="embedded", replications=2)
+    notexts = tmp_path / "py_notexts.npz"
+    write_body_set(notexts, seed=6, texts=False)
+    with pytest.warns(UserWarning, match="texts"):
+        ue.score(str(sets / "gt.npz"), [str(notexts)], features="embedded", replications=2)
+    with pytest.raises(ue.InputError, match="multimodality"):
+        ue.score(str(sets / "gt.npz"), [str(sets / "mine.npz")], multimodality=[None, None], replications=2)
+
+
+def test_python_tables_refuse_mixed_runs(cli, sets):
+    import unihm_eval as ue
+    assert score(cli, sets, "pk.json", "--features", "kinetic").returncode == 0
+    assert score(cli, sets, "pe.json", "--features", "embedded").returncode == 0
+    files = [str(sets / "pk.json"), str(sets / "pe.json")]
+    for render in (ue.render_table, ue.render_report):
+        with pytest.raises(ue.InputError, match="evaluator.kind"):
+            render(files)
+    text = ue.render_table(files, allow_mixed=True)
+    assert "kinetic features (pk)" in text and "embedded synthetic evaluator (pe)" in text
+    assert "embedded synthetic evaluator" in ue.render_report(files, allow_mixed=True)
+    assert "resizebox" in ue.render_table(files, format="latex", allow_mixed=True, latex_fit=True)
+
+
+def test_track_check_names_a_single_replication(cli, sets, tmp_path):
+    db = tmp_path / "one.sqlite"
+    for i in range(2):
+        r = run(cli, "score", "--gt", "gt.npz", "--gen", "mine.npz", "--replications", "1", "--quiet", "--features",
+                "kinetic", "--out", f"one{i}.json", cwd=sets)
+        assert r.returncode == 0, r.stderr
+        r = run(cli, "track", "add", "--db", db, sets / f"one{i}.json", "--commit", f"{i + 1:040x}",
+                "--no-verify-commit")
+        assert r.returncode == 0, r.stderr
+    r = run(cli, "track", "check", "--db", db, "--metric", "fid", "--against", "previous")
+    assert r.returncode == 2 and "one replication" in r.stderr and "--replications 2" in r.stderr, r.stderr

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -216,4 +217,24 @@ TEST_CASE("safetensors writer refuses bad input and leaves nothing", "[safetenso
   ts = {{"a", {1}, {1}, SafeDType::BF16}};
   CHECK_THROWS_AS(unihm::save_safetensors(path, ts), WeightFileError);
   CHECK_FALSE(fs::exists(path));
+}
+
+TEST_CASE("safetensors writer never follows a planted link", "[safetensors]") {
+  // It used to write `<path>.tmp.<pid>` with std::ofstream: a link planted under that name was followed.
+  const fs::path dir = temp_dir() / "links";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path victim = dir / "victim.txt", path = dir / "w.safetensors";
+  std::ofstream(victim) << "keep me";
+  fs::create_symlink(victim, path.string() + ".tmp." + std::to_string(::getpid()));
+  fs::create_symlink(victim, path);  // the target itself a link: replaced by the new file, not written through
+  unihm::save_safetensors(path.string(), {{"x", {2}, {1.0f, 2.0f}, SafeDType::F32}});
+  std::ifstream in(victim);
+  const std::string kept((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK(kept == "keep me");
+  CHECK_FALSE(fs::is_symlink(path));
+  CHECK(unihm::SafetensorsFile::open(path.string()).names() == std::vector<std::string>{"x"});
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file() && !e.is_symlink();
+  CHECK(files == 2);  // victim.txt and w.safetensors: no temporary left behind
 }

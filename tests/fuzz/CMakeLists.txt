@@ -4,7 +4,15 @@ file(GLOB UNIHM_FUZZ_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cp
 foreach(src ${UNIHM_FUZZ_SRC})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE unihm_reports)  # every reader of outside data lives at or below reports/
+  target_link_libraries(${name} PRIVATE unihm_all)  # every reader of outside data, adapters included
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
 endforeach()
+
+# The restricted unpickler runs in an embedded Python (numpy from Debian), with the reader's own
+# source file compiled in.
+set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Debian's python, the one that sees numpy")
+find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Embed)
+find_package(pybind11 REQUIRED CONFIG)
+target_sources(fuzz_unpickler PRIVATE ${PROJECT_SOURCE_DIR}/bindings/restricted_unpickler.cpp)
+target_link_libraries(fuzz_unpickler PRIVATE pybind11::embed)

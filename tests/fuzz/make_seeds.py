@@ -201,9 +201,91 @@ def seeds_weights():
         put("weights", path.stem + ".json", weight_header(path))
 
 
+def folder(adapter, files):
+    """The adapter harness's input: the adapter's number, then [name length u8][name][length u32][bytes]."""
+    out = bytes([adapter])
+    for name, data in files.items():
+        out += bytes([len(name)]) + name.encode() + struct.pack("<I", len(data)) + data
+    return out
+
+
+def joints(t, j=22, scale=1.0):
+    x = rng.normal(scale=0.2, size=(t, j, 3)).astype(np.float32)
+    x[:, :, 1] += 0.9
+    return x * np.float32(scale)
+
+
+def seeds_adapters():
+    put("adapters", "t2m_gpt", folder(0, {"a_pred.npy": npy(joints(8)[None]), "a.txt": b"a person walks\n",
+                                          "a_gt.npy": npy(joints(8)[None]), "b_pred.npy": npy(joints(6)[None]),
+                                          "b.txt": b"a person jumps\n"}))
+    put("adapters", "t2m_gpt_captions", folder(6, {"a_pred.npy": npy(joints(8)[None]),
+                                                   "captions.txt": b"a\ta person walks\nz\tunused\n"}))
+    put("adapters", "mld_samples", folder(1, {"text_motion_8_batch0_0_0.npy": npy(joints(8)),
+                                              "text_motion_8_batch0_0_0.txt": b"a person runs",
+                                              "text_motion_8_batch0_0_0_ref.npy": npy(joints(8)),
+                                              "text_motion_8_batch0_0_1.npy": npy(joints(8)),
+                                              "text_motion_8_batch0_0_1.txt": b"a person runs"}))
+    put("adapters", "mld_all", folder(7, {"example_6_all.npy": npy(rng.normal(size=(2, 2, 6, 22, 3)).astype(np.float32)),
+                                          "example_6_all.txt": b"walk\njump\nwalk\njump\n"}))
+    put("adapters", "momask", folder(2, {"joints/0/sample0_repeat0_len8.npy": npy(joints(8)),
+                                         "joints/0/sample0_repeat0_len8_ik.npy": npy(joints(8)),
+                                         "joints/0/sample0_repeat1_len8.npy": npy(joints(8)),
+                                         "joints/1/sample1_repeat0_len6.npy": npy(joints(6)),
+                                         "captions.txt": b"a person waves#8\nsomeone sits#NA\n"}))
+    text = b"a person walks forward.#a/DET person/NOUN walk/VERB forward/ADV#0.0#0.0\n" \
+           b"a man steps.#a/DET man/NOUN step/VERB#0.1#2.4\n"
+    put("adapters", "humanml3d", folder(3, {"new_joints/000001.npy": npy(joints(44)),
+                                            "new_joint_vecs/000001.npy": npy(rng.normal(size=(44, 263)).astype(np.float32)),
+                                            "texts/000001.txt": text, "test.txt": b"000001\n"}))
+    put("adapters", "kit", folder(9, {"new_joints/03950.npy": npy(joints(30, 21, 1000.0)),
+                                      "new_joint_vecs/03950.npy": npy(rng.normal(size=(30, 251)).astype(np.float32)),
+                                      "texts/03950.txt": text, "test.txt": b"03950\n"}))
+    t = 6
+    rot = np.tile(np.eye(3, dtype=np.float32), (t, 1, 1))
+    omomo = dict(seq_name=np.array("sub1_largebox_000"), trans=rng.normal(size=(t, 3)).astype(np.float32),
+                 root_orient=rng.normal(scale=0.1, size=(t, 3)).astype(np.float32),
+                 pose_body=rng.normal(scale=0.1, size=(t, 63)).astype(np.float32), obj_rot=rot,
+                 obj_trans=rng.normal(size=(t, 3, 1)).astype(np.float32), obj_scale=np.ones(t, np.float32),
+                 rest_offsets=rng.normal(scale=0.1, size=(24, 3)).astype(np.float32),
+                 trans2joint=np.zeros(3, np.float32))
+    chois = dict(seq_name=np.array("sub2_clothesstand_001"), global_jpos=rng.normal(size=(t, 24, 3)).astype(np.float32))
+    put("adapters", "omomo_chois", folder(4, {"a.npz": npz(**omomo), "b.npz": npz(False, **chois),
+                                              "captions/sub1_largebox_000.json": b'{"sub1_largebox_000": "lift the box"}',
+                                              "captions/sub2_clothesstand_001_clothesstand_sidx_0_eidx_5_sample_cnt_0.json":
+                                                  b'{"text": "move the stand"}'}))
+    mdm = dict(motion=rng.normal(size=(4, 22, 3, 8)).astype(np.float32), lengths=np.array([8, 6, 8, 5]),
+               text=np.array(["walk", "run", "walk", "run"]), num_samples=np.array(2), num_repetitions=np.array(2))
+    put("adapters", "mdm", folder(5, {"results.npz": npz(**mdm)}))
+
+
+def seeds_unpickler():
+    import pickle
+    import joblib
+    arrays = dict(motion=rng.normal(size=(2, 22, 3, 4)).astype(np.float32), lengths=np.array([4, 3]),
+                  text=["a person walks", "a person jumps"], num_samples=2, num_repetitions=1)
+    buf = io.BytesIO()
+    np.save(buf, arrays)  # a dict: pickled inside the .npy, as MDM writes results.npy
+    put("unpickler", "np_save_dict.npy", buf.getvalue())
+    for proto in (2, 4, 5):
+        put("unpickler", f"pickle{proto}.p", pickle.dumps(arrays, protocol=proto))
+    put("unpickler", "ordered.p", pickle.dumps({0: {"seq_name": "sub1_box_000", "trans": np.zeros((2, 3), ">f8"),
+                                                    "gender": b"male", "betas": (1.5, 2j, None, True)}}, protocol=2))
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, compress in (("joblib_plain", 0), ("joblib_zlib", 3), ("joblib_gzip", ("gzip", 3))):
+            path = pathlib.Path(tmp) / name
+            joblib.dump({0: dict(arrays, obj_rot=np.eye(3, dtype=np.float32)[None])}, path, compress=compress)
+            put("unpickler", name, path.read_bytes())
+    buf = io.BytesIO()
+    np.savez(buf, arrays)
+    put("unpickler", "savez_wrapped.npz", buf.getvalue())
+    put("unpickler", "plain.npz", npz(**{k: v for k, v in arrays.items() if k != "text"}))
+
+
 if __name__ == "__main__":
     for make in (seeds_npy, seeds_npz, seeds_safetensors, seeds_meshes, seeds_grids, seeds_results, seeds_text,
-                 seeds_draws, seeds_shards, seeds_body_model, seeds_history, seeds_weights):
+                 seeds_draws, seeds_shards, seeds_body_model, seeds_history, seeds_weights,
+                 seeds_adapters, seeds_unpickler):
         make()
     total = sum(p.stat().st_size for p in OUT.rglob("*") if p.is_file())
     print(f"seed corpora in {OUT}: {sum(1 for p in OUT.rglob('*') if p.is_file())} files, {total} bytes")

@@ -1,0 +1,114 @@
+// The restricted unpickler (bindings/restricted_unpickler.hpp) in an embedded Python: .npy, .npz,
+// pickle and joblib bytes. Besides "InputError only", two properties are checked on every input:
+// - no code runs: an audit hook (PEP 578) records any module import, exec/compile, process, socket,
+//   ctypes or file-system event, and any open() of a file other than the input; one is a finding;
+// - Python lines count as coverage: a line tracer over the reader's code and the standard-library
+//   modules it drives (pickle, numpy's format, zipfile, gzip, ...) feeds libFuzzer's extra counters,
+//   so mutations are guided through the Python side too, not only the C++ around it.
+// Leak checking is off for this harness (scripts/fuzz.sh): the interpreter's own allocations live
+// until exit.
+#include <pybind11/embed.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+#include "bindings/restricted_unpickler.hpp"
+#include "tests/fuzz/fuzz_input.hpp"
+
+namespace py = pybind11;
+
+namespace {
+
+constexpr std::size_t kCounters = 1 << 16;
+__attribute__((used, section("__libfuzzer_extra_counters"))) std::uint8_t python_lines[kCounters];
+
+const char* kWatch = R"py(
+import sys
+
+import os
+_NO_TRACE = bool(os.environ.get("UNIHM_FUZZ_NO_TRACE"))
+_violations = []
+_input = None
+_SAFE = ("object.__getattr__", "object.__setattr__", "object.__delattr__", "sys._getframe",
+         "code.__new__", "pickle.find_class", "marshal.loads", "sys.settrace", "sys.setprofile")
+
+def _audit(event, args):
+    if _input is None:
+        return
+    if event == "open":
+        path, mode = args[0], args[1]
+        if path != _input or (isinstance(mode, str) and any(c in mode for c in "wax+")):
+            _violations.append(f"open{args!r}")
+        return
+    if event == "compile" and args[1] == "<unknown>":  # ast.literal_eval of an .npy header: literals only
+        return
+    if event in _SAFE or event.startswith(("object.", "array.", "sys.", "io.", "builtins.id")):
+        return
+    _violations.append(f"{event}{args!r}"[:300])
+
+_WATCHED = ("<string>", "pickle.py", "format.py", "zipfile.py", "gzip.py", "bz2.py", "lzma.py",
+            "_compression.py", "_compat_pickle.py")
+
+def _local(frame, event, arg):
+    if event == "line":
+        _hit((id(frame.f_code) * 2654435761 + frame.f_lineno * 40503) & 0xFFFF)
+    return _local
+
+def _global(frame, event, arg):
+    if frame.f_code.co_filename.endswith(_WATCHED):
+        return _local
+    return None
+
+def begin(path):
+    global _input
+    _input = path
+    if not _NO_TRACE:
+        sys.settrace(_global)
+
+def end():
+    global _input
+    sys.settrace(None)
+    _input = None
+    found = list(_violations)
+    _violations.clear()
+    return found
+
+sys.addaudithook(_audit)
+)py";
+
+struct Interpreter {
+  py::scoped_interpreter guard;
+  py::dict watch;
+  std::string path;
+
+  Interpreter() : path(unihm::fuzz::write_input(nullptr, 0, "input.pkl")) {
+    // what the reader's modules import lazily (zipfile's cp437 names, pickle's latin-1), loaded first
+    for (const char* m : {"numpy", "encodings.cp437", "encodings.latin_1", "encodings.ascii", "encodings.utf_8"})
+      py::module_::import(m);
+    try {  // loads the reader (and everything it imports) before the hook starts watching
+      unihm::bindings::load_restricted(path, "a fuzz input");
+    } catch (const unihm::InputError&) {
+    }
+    py::module_ m = py::module_::create_extension_module("unihm_fuzz_coverage", nullptr, new py::module_::module_def);
+    m.def("hit", [](std::uint64_t h) { ++python_lines[h % kCounters]; });
+    watch["__builtins__"] = py::module_::import("builtins");
+    watch["_hit"] = m.attr("hit");
+    py::exec(kWatch, watch);
+  }
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static Interpreter* python = new Interpreter();  // one interpreter for the whole run
+  unihm::fuzz::write_input(data, size, "input.pkl");
+  python->watch["begin"](python->path);
+  unihm::fuzz::refused_only([&] { unihm::bindings::load_restricted_dict(python->path, "a fuzz input"); });
+  const py::list violations = python->watch["end"]();
+  if (!violations.empty()) {
+    for (const auto& v : violations) std::fprintf(stderr, "unpickler ran code: %s\n", py::str(v).cast<std::string>().c_str());
+    std::abort();
+  }
+  return 0;
+}
