@@ -8,6 +8,7 @@
 #include "bindings/bindings.hpp"
 #include "bindings/motion_set_convert.hpp"
 #include "bindings/protocol_settings.hpp"
+#include "evaluator/plausibility.hpp"
 #include "evaluator/results_json.hpp"
 #include "evaluator/streaming_evaluator.hpp"
 #include "io/input_error.hpp"
@@ -50,7 +51,7 @@ MotionSet batch_set(const py::handle& joints, const py::handle& lengths, const p
 class PyEvaluator {
  public:
   PyEvaluator(const py::handle& ground_truth, const std::string& features, const std::string& glove_vectors,
-              const std::string& glove_words) {
+              const std::string& glove_words, bool plausibility_check) {
     MotionSet gt;
     if (py::isinstance<py::dict>(ground_truth)) {
       gt = motion_set_from_dict(ground_truth.cast<py::dict>(), "<ground_truth>");
@@ -59,6 +60,11 @@ class PyEvaluator {
       gt_label_ = py::str(py::module_::import("os").attr("fspath")(ground_truth));
       gt = load_motion_set(gt_label_);
     }
+    // the reference is checked as score() checks it; generated batches are not (an untrained model's are
+    // implausible by nature, and they take the reference's fps)
+    const py::object warn = py::module_::import("warnings").attr("warn");
+    for (const auto& w : check_plausibility(gt, gt_label_, PlausibilityOptions{plausibility_check}))
+      warn(w, py::module_::import("builtins").attr("UserWarning"), 2);
     features_ = features;
     py::gil_scoped_release release;
     auto fx = make_feature_extractor(features, glove_vectors, glove_words);
@@ -144,7 +150,9 @@ Evaluator(ground_truth, features="kinetic") takes the ground truth (a motion set
 load_motion_set returns) and the feature extractor ("embedded", a Guo et al. evaluator file,
 "kinetic", "geometric"; glove_vectors/glove_words as score()). The ground truth's embeddings and
 statistics per replication are computed once, on the first compute() (or prepare()), and kept;
-save_reference/load_reference keep them across runs, checked against the ground truth's hash.
+save_reference/load_reference keep them across runs, checked against the ground truth's hash. The
+ground truth passes the plausibility checks score() runs (plausibility_check=False skips them);
+generated batches are not checked, since an untrained model's motions are implausible by nature.
 
 update(joints, lengths, texts=None, group=None) adds a batch of generated motions: joints (B, T, 22, 3)
 and lengths (B,) as numpy arrays or CPU torch tensors of any float dtype; texts (B,) or (B, K) their
@@ -157,9 +165,9 @@ bit for bit; reset() forgets the batches (not the reference).
 ...     ev.update(model(texts), lengths, texts=texts)
 >>> results = ev.compute(replications=20, seed=0)     # doctest: +SKIP
 >>> ev.reset()                                        # doctest: +SKIP)doc")
-      .def(py::init<const py::handle&, const std::string&, const std::string&, const std::string&>(),
+      .def(py::init<const py::handle&, const std::string&, const std::string&, const std::string&, bool>(),
            py::arg("ground_truth"), py::arg("features") = "kinetic", py::arg("glove_vectors") = "",
-           py::arg("glove_words") = "")
+           py::arg("glove_words") = "", py::arg("plausibility_check") = true)
       .def("update", &PyEvaluator::update, py::arg("joints"), py::arg("lengths"), py::arg("texts") = py::none(),
            py::arg("group") = py::none(), "Adds a batch of generated motions (see the class help).")
       .def("compute", &PyEvaluator::compute, py::arg("replications") = 20, py::arg("seed") = 0,

@@ -162,8 +162,12 @@ class RestrictedUnpickler(pickle._Unpickler):
                             "load it in PyTorch and save numpy arrays with np.savez")
 
     def _load_build(self):
-        if isinstance(self.stack[-2], type):  # state set on a class would outlive this load
-            raise LoadError("", f"refused: the pickle sets attributes of the class {self.stack[-2].__name__}")
+        target = self.stack[-2]
+        # only the objects numpy and joblib pickles set state on: state set on a class or on one of this
+        # reader's functions would outlive this load
+        if not isinstance(target, (np.ndarray, np.dtype, JoblibArray, collections.OrderedDict)):
+            raise LoadError("", f"refused: the pickle sets the state of {type(target).__name__} "
+                                f"{getattr(target, '__name__', '')}".rstrip())
         pickle._Unpickler.load_build(self)
         if isinstance(self.stack[-1], JoblibArray):
             self.stack.append(_read_joblib_array(self.stack.pop(), self._stream))

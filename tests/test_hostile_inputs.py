@@ -258,6 +258,8 @@ HOSTILE_PICKLES = {
     "bytearray_of_numpy_int": lambda: b"\x80\x02cbuiltins\nbytearray\n" + pickled_numpy_int(8 << 30) + b"\x85R.",
     "reconstruct_8g_elements": lambda: b"\x80\x02cnumpy.core.multiarray\n_reconstruct\ncnumpy\nndarray\n"
                                        b"\x8a\x05\x00\x00\x00\x00\x02\x85C\x01b\x87R.",
+    # BUILD with slot state on the reader's own numpy.ndarray stand-in: would have set its __defaults__
+    "build_on_a_function": lambda: b"\x80\x02cnumpy\nndarray\nN}S'__defaults__'\n(I1\nts\x86b.",
     "gzip_bomb": lambda: gzip.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", compresslevel=1),
     "zlib_bomb": lambda: zlib.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", 1),
 }

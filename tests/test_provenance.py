@@ -437,3 +437,12 @@ def test_track_check_names_a_single_replication(cli, sets, tmp_path):
         assert r.returncode == 0, r.stderr
     r = run(cli, "track", "check", "--db", db, "--metric", "fid", "--against", "previous")
     assert r.returncode == 2 and "one replication" in r.stderr and "--replications 2" in r.stderr, r.stderr
+
+
+def test_training_loop_evaluator_checks_its_reference(sets, tmp_path):
+    import unihm_eval as ue
+    gt_mm = tmp_path / "ev_gt_mm.npz"
+    write_body_set(gt_mm, seed=1, transform=PROBLEMS["mm"][0])
+    with pytest.raises(ue.InputError, match="millimetres"):
+        ue.Evaluator(str(gt_mm), features="kinetic")
+    ue.Evaluator(str(gt_mm), features="kinetic", plausibility_check=False)

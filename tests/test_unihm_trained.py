@@ -58,9 +58,9 @@ def ground_truth(test_split):
             for k in ("joints", "lengths", "fps", "texts")}
 
 
-def embedded_scores(gt, sets, labels):
+def embedded_scores(gt, sets, labels, plausibility_check=True):
     res = unihm_eval.score(gt, sets, labels=labels, features="embedded", replications=4, seed=0, batch_size=32,
-                           diversity_times=30)
+                           diversity_times=30, plausibility_check=plausibility_check)
     m = {row["model"]: {k: v["mean"] for k, v in row["metrics"].items()} for row in res["rows"]}
     print(json.dumps({k: {n: round(v, 4) for n, v in d.items()} for k, d in m.items()}))
     return m
@@ -123,7 +123,9 @@ def test_better_than_chance_on_the_embedded_evaluator(samples, test_split):
     rng = np.random.default_rng(1)  # noise reference: random walks of the joints around a standing height
     walk = np.cumsum(rng.normal(0, 0.02, gt["joints"].shape), axis=1).astype(np.float32) + np.float32([0, 0.9, 0])
     noise = {"joints": walk, "lengths": gt["lengths"], "fps": gt["fps"], "texts": gt["texts"]}
-    m = embedded_scores(gt, [samples, text_blind(test_split), noise], ["unihm", "random motion", "noise"])
+    # the noise reference is not a body (the plausibility checks refuse it, rightly): scored anyway
+    m = embedded_scores(gt, [samples, text_blind(test_split), noise], ["unihm", "random motion", "noise"],
+                        plausibility_check=False)
     # R-precision: chance is k/32 for top-k (the text-blind real motions sit there)
     assert m["unihm"]["r_precision_top1"] > 2 / 32
     assert m["unihm"]["r_precision_top3"] > m["random motion"]["r_precision_top3"] + 0.06
