@@ -138,8 +138,9 @@ std::string bar_chart_svg(const PaperTable& t, std::size_t j, int decimals) {
   lo = std::floor(lo / step + 1e-9) * step;
   hi = std::ceil(hi / step - 1e-9) * step;
   if (hi - highest < 0.08 * (hi - lo)) hi += step;  // room for the value label above the tallest whisker
-  // A precision is at most 1: its axis stops there (the top margin holds the value labels).
-  if (col.name.rfind("r_precision", 0) == 0 && highest <= 1.0 && hi > 1.0) hi = 1.0;
+  // A precision is at most 1: its axis stops there, whiskers past it are clipped (a mean + ci95 above 1
+  // is no precision anyone measured); the top margin holds the value labels.
+  if (col.name.rfind("r_precision", 0) == 0 && hi > 1.0) hi = 1.0;
   const int ticks = static_cast<int>(std::floor((hi - lo) / step + 1e-9));
   auto y = [&](double v) { return top + plot_h * (hi - v) / (hi - lo); };
 
@@ -189,7 +190,7 @@ std::string bar_chart_svg(const PaperTable& t, std::size_t j, int decimals) {
         "<title>{}: {}</title></rect>\n",
         r.ground_truth ? " gt" : c.best ? " best" : "", cx - bw / 2, std::min(y0, y1), bw,
         std::max(std::fabs(y0 - y1), 0.5), fill, html_escape(r.model), html_escape(plain_cell(c, decimals)));
-    const double ya = y(c.mean - c.ci95), yb = y(c.mean + c.ci95);
+    const double ya = y(std::max(c.mean - c.ci95, lo)), yb = y(std::min(c.mean + c.ci95, hi));
     svg += fmt::format(
         "<g class=\"whisker\" stroke=\"#1d2733\" stroke-width=\"1.2\"><line x1=\"{0:.1f}\" y1=\"{1:.1f}\" "
         "x2=\"{0:.1f}\" y2=\"{2:.1f}\"/><line x1=\"{3:.1f}\" y1=\"{1:.1f}\" x2=\"{4:.1f}\" y2=\"{1:.1f}\"/>"

@@ -446,3 +446,17 @@ def test_training_loop_evaluator_checks_its_reference(sets, tmp_path):
     with pytest.raises(ue.InputError, match="millimetres"):
         ue.Evaluator(str(gt_mm), features="kinetic")
     ue.Evaluator(str(gt_mm), features="kinetic", plausibility_check=False)
+
+
+def test_report_precision_axes_stop_at_one():
+    import unihm_eval as ue
+    doc = json.load(open(os.path.join(ROOT, "tests", "golden", "results_fixed.json")))
+    for row in doc["rows"]:  # precisions near 1 with intervals that reach past it
+        m = row["metrics"]["r_precision_top3"]
+        m["values"], m["mean"], m["ci95"] = [0.95, 0.99, 0.97], 0.97, 0.05
+    html = ue.render_report([doc])
+    svg = re.search(r'<svg class="bar-chart" data-metric="r_precision_top3".*?</svg>', html, re.S).group(0)
+    ticks = [float(t) for t in re.findall(r'text-anchor="end" fill="#5b6673">([-0-9.]+)</text>', svg)]
+    assert ticks and max(ticks) == 1.0, ticks
+    fid = re.search(r'<svg class="bar-chart" data-metric="fid".*?</svg>', html, re.S).group(0)
+    assert "data-metric" in fid  # other metrics keep their own range
