@@ -1,6 +1,7 @@
 """Scoring past one machine: `score --shard i/n` pieces merged equal one run (tested bit for bit, which
 is stronger than the 1e-9 relative asked), from the CLI, from Python, and driven by Dask."""
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -73,7 +74,8 @@ def test_dask_local_cluster(sets, tmp_path):
     out = tmp_path / "dask.json"
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "dask_score.py"), "--shards", "3", "--workers", "2",
                         "--gt", str(sets / "gt.npz"), "--gen", str(sets / "gen.npz"), "--features", "kinetic",
-                        "--replications", "2", "--work-dir", str(tmp_path / "work"), "--out", str(out)],
+                        "--replications", "2", "--work-dir", str(tmp_path / "work"), "--out", str(out),
+                        "--build-dir", os.environ.get("UNIHM_BUILD_DIR", str(ROOT / "build"))],  # the build under test
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     single = unihm_eval.score(str(sets / "gt.npz"), [str(sets / "gen.npz")], features="kinetic", replications=2)
