@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """Scores the same inputs with two builds (e.g. the default -march=native one and -DUNIHM_NATIVE=OFF)
-and states the largest difference between their results, next to the smallest 95% CI (README "Other
+and states the largest differences between their results, per metric against its own 95% CI (README "Other
 CPUs"). Usage:
     /usr/bin/python3 scripts/compare_cpu_builds.py build build-portable [--replications 5]
-Exit status 1 when a difference reaches a hundredth of the smallest CI (then `track check` could see it)."""
+Per metric, it prints the largest per-replication difference and the largest difference of a mean
+against that row's own 95% CI (what `track check` compares). Exit status 1 when a mean moves by a
+hundredth of its CI or more."""
 import argparse
 import json
 import math
@@ -49,23 +51,32 @@ def main():
             run(build / "unihm-eval", *args)
             scored[build] = values(json.loads(out.read_text()))
     va, vb = scored[o.a], scored[o.b]
-    worst_abs, worst_rel, worst_key, identical, total = 0.0, 0.0, None, 0, 0
-    smallest_ci = min((ci for _, ci in va.values() if ci is not None and ci > 0), default=math.inf)
-    for key, (xs, _) in va.items():
-        for x, y in zip(xs, vb[key][0]):
-            total += 1
-            if x == y or (math.isnan(x) and math.isnan(y)):
-                identical += 1
-                continue
-            d = abs(x - y)
-            if d > worst_abs:
-                worst_abs, worst_key = d, key
-            worst_rel = max(worst_rel, d / max(abs(x), abs(y)))
+    identical = sum(x == y or (math.isnan(x) and math.isnan(y)) for k, (xs, _) in va.items() for x, y in zip(xs, vb[k][0]))
+    total = sum(len(xs) for xs, _ in va.values())
     print(f"{o.a} vs {o.b}: {total} per-replication values over {len(va)} (row, metric) pairs, {identical} identical")
-    print(f"largest absolute difference {worst_abs:.3g}" + (f" ({worst_key[1]} of {worst_key[0]})" if worst_key else ""))
-    print(f"largest relative difference {worst_rel:.3g}")
-    print(f"smallest ci95 {smallest_ci:.3g}; largest difference / smallest ci95 = {worst_abs / smallest_ci:.2g}")
-    return 1 if worst_abs >= 0.01 * smallest_ci else 0
+    # Per metric: the largest difference of a per-replication value and of a mean, the latter against
+    # the same row's own ci95 (what `track check` compares it with).
+    print(f"{'metric':<22}{'max |d value|':>15}{'max rel':>11}{'max |d mean|':>15}{'/ own ci95':>12}")
+    worst_ratio = 0.0
+    for metric in sorted({m for _, m in va}):
+        keys = [k for k in va if k[1] == metric]
+        dv = dr = dm = ratio = 0.0
+        for k in keys:
+            xs, ys = va[k][0], vb[k][0]
+            for x, y in zip(xs, ys):
+                if not (math.isnan(x) or math.isnan(y)) and x != y:
+                    dv, dr = max(dv, abs(x - y)), max(dr, abs(x - y) / max(abs(x), abs(y)))
+            finite = [(x, y) for x, y in zip(xs, ys) if not (math.isnan(x) or math.isnan(y))]
+            if finite:
+                d = abs(sum(x for x, _ in finite) - sum(y for _, y in finite)) / len(finite)
+                dm = max(dm, d)
+                ci = max(c for c in (va[k][1], vb[k][1]) if c is not None) if (va[k][1] or vb[k][1]) else None
+                if ci:
+                    ratio = max(ratio, d / ci)
+        worst_ratio = max(worst_ratio, ratio)
+        print(f"{metric:<22}{dv:>15.3g}{dr:>11.3g}{dm:>15.3g}{ratio:>12.3g}")
+    print(f"largest mean difference / its own ci95 = {worst_ratio:.3g}")
+    return 1 if worst_ratio >= 0.01 else 0
 
 
 if __name__ == "__main__":
