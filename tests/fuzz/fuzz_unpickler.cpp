@@ -83,8 +83,9 @@ struct Interpreter {
   std::string path;
 
   Interpreter() : path(unihm::fuzz::write_input(nullptr, 0, "input.pkl")) {
-    // what the reader's modules import lazily (zipfile's cp437 names, pickle's latin-1), loaded first
-    for (const char* m : {"numpy", "encodings.cp437", "encodings.latin_1", "encodings.ascii", "encodings.utf_8"})
+    // what the reader's modules and the parser import lazily (zipfile's cp437 names, pickle's latin-1), loaded first
+    for (const char* m : {"numpy", "encodings.cp437", "encodings.latin_1", "encodings.ascii", "encodings.utf_8",
+                          "unicodedata"})  // unicodedata: the parser NFKC-normalises non-ASCII names (.npy headers)
       py::module_::import(m);
     try {  // loads the reader (and everything it imports) before the hook starts watching
       unihm::bindings::load_restricted(path, "a fuzz input");
