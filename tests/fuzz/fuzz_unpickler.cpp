@@ -83,10 +83,19 @@ struct Interpreter {
   std::string path;
 
   Interpreter() : path(unihm::fuzz::write_input(nullptr, 0, "input.pkl")) {
-    // what the reader's modules and the parser import lazily (zipfile's cp437 names, pickle's latin-1), loaded first
-    for (const char* m : {"numpy", "encodings.cp437", "encodings.latin_1", "encodings.ascii", "encodings.utf_8",
-                          "unicodedata"})  // unicodedata: the parser NFKC-normalises non-ASCII names (.npy headers)
-      py::module_::import(m);
+    // What the reader's modules and CPython import lazily, loaded first: every codec of the encodings
+    // package (pickle decodes with raw-unicode-escape and latin-1, zipfile with cp437) and unicodedata
+    // (the parser NFKC-normalises non-ASCII names in .npy headers). An import after this is a finding.
+    py::module_::import("numpy");
+    py::module_::import("unicodedata");
+    py::exec(R"py(
+import encodings, importlib, pkgutil
+for _m in pkgutil.iter_modules(encodings.__path__):
+    try:
+        importlib.import_module("encodings." + _m.name)
+    except Exception:  # codecs of other platforms (mbcs, oem)
+        pass
+)py");
     try {  // loads the reader (and everything it imports) before the hook starts watching
       unihm::bindings::load_restricted(path, "a fuzz input");
     } catch (const unihm::InputError&) {
