@@ -188,6 +188,15 @@ class RestrictedUnpickler(pickle._Unpickler):
 def _read_npy(f, key, size):
     """`size`: the bytes of the member or file, which the header's shape must not exceed."""
     version = npformat.read_magic(f)
+    if version not in ((1, 0), (2, 0), (3, 0)):
+        raise LoadError(key, f"unsupported .npy format version {version[0]}.{version[1]}")
+    # the header's length, checked against the bytes present before numpy reads (and allocates) it
+    width = 2 if version == (1, 0) else 4
+    start = f.tell()
+    (length,) = struct.unpack("<H" if width == 2 else "<I", _read_exact(f, width, "the .npy header length"))
+    if length > size:
+        raise LoadError(key, f"the .npy header declares {length} bytes, more than the {size} bytes present")
+    f.seek(start)
     if version == (1, 0):
         shape, fortran, dtype = npformat.read_array_header_1_0(f)
     else:

@@ -260,6 +260,10 @@ HOSTILE_PICKLES = {
                                        b"\x8a\x05\x00\x00\x00\x00\x02\x85C\x01b\x87R.",
     # BUILD with slot state on the reader's own numpy.ndarray stand-in: would have set its __defaults__
     "build_on_a_function": lambda: b"\x80\x02cnumpy\nndarray\nN}S'__defaults__'\n(I1\nts\x86b.",
+    # found by fuzz_unpickler: a version-1.79 .npy read as version 2, whose 4-byte header length (2.8 GB; 4 GB here)
+    # numpy allocated before reading
+    "npy_header_length_4gb": lambda: b"\x93NUMPY\x02\x00" + struct.pack("<I", 0xFFFFFFF0) + b"{'descr'",
+    "npy_version_1_79": lambda: b"\x93NUMPY\x01\x4f" + struct.pack("<I", 0xFFFFFFF0) + b"{'descr'",
     "gzip_bomb": lambda: gzip.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", compresslevel=1),
     "zlib_bomb": lambda: zlib.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", 1),
 }
