@@ -136,6 +136,52 @@ def _read_joblib_array(wrapper, f):
     return array if dtype.isnative else array.astype(dtype.newbyteorder("="))
 
 
+def _is_int(v):
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
+def _check_dtype_state(state):
+    """numpy's dtype.__setstate__ trusts its tuple (a malformed one crashed numpy 1.24 in fuzz_unpickler):
+    only the shape numpy itself writes, (3, endian, subarray, names, fields, elsize, alignment, flags)
+    and version 4 with metadata, is passed on."""
+    ok = isinstance(state, tuple) and len(state) in (8, 9) and state[0] == len(state) - 5
+    if ok:
+        endian, sub, names, fields, elsize, alignment, flags = state[1:8]
+        ok = (endian in ("<", ">", "|", "=")
+              and (sub is None or (isinstance(sub, tuple) and len(sub) == 2 and isinstance(sub[0], np.dtype)
+                                   and isinstance(sub[1], tuple) and all(_is_int(d) and d >= 0 for d in sub[1])))
+              and (names is None or (isinstance(names, tuple) and all(isinstance(n, str) for n in names)))
+              and (fields is None or (isinstance(fields, dict) and isinstance(names, tuple)
+                                      and set(fields) == set(names)
+                                      and all(isinstance(f, tuple) and len(f) in (2, 3) and isinstance(f[0], np.dtype)
+                                              and _is_int(f[1]) and f[1] >= 0 for f in fields.values())))
+              and (names is None) == (fields is None)
+              and all(_is_int(v) for v in (elsize, alignment, flags))
+              and (len(state) == 8 or state[8] is None or isinstance(state[8], dict)))
+    if not ok:
+        raise LoadError("", "refused: a numpy dtype state numpy does not write (a damaged or crafted file)")
+
+
+def _check_array_state(state):
+    """ndarray.__setstate__: (version, shape, dtype, is_fortran, data) with data bytes (or a list for
+    object arrays) of exactly the shape's size."""
+    ok = isinstance(state, tuple) and len(state) in (4, 5)
+    if ok:
+        shape, dtype, fortran, data = state[-4:]
+        ok = (isinstance(shape, tuple) and all(_is_int(d) and d >= 0 for d in shape) and isinstance(dtype, np.dtype)
+              and isinstance(fortran, bool) and (len(state) == 4 or _is_int(state[0])))
+        if ok:
+            count = 1
+            for d in shape:
+                count *= int(d)
+            if dtype.hasobject:
+                ok = isinstance(data, list) and len(data) == count
+            else:
+                ok = isinstance(data, (bytes, bytearray)) and len(data) == count * dtype.itemsize
+    if not ok:
+        raise LoadError("", "refused: a numpy array state whose shape, dtype and data do not agree")
+
+
 class RestrictedUnpickler(pickle._Unpickler):
     dispatch = dict(pickle._Unpickler.dispatch)
 
@@ -168,6 +214,10 @@ class RestrictedUnpickler(pickle._Unpickler):
         if not isinstance(target, (np.ndarray, np.dtype, JoblibArray, collections.OrderedDict)):
             raise LoadError("", f"refused: the pickle sets the state of {type(target).__name__} "
                                 f"{getattr(target, '__name__', '')}".rstrip())
+        if isinstance(target, np.dtype):
+            _check_dtype_state(self.stack[-1])
+        elif isinstance(target, np.ndarray):
+            _check_array_state(self.stack[-1])
         pickle._Unpickler.load_build(self)
         if isinstance(self.stack[-1], JoblibArray):
             self.stack.append(_read_joblib_array(self.stack.pop(), self._stream))

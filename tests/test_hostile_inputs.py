@@ -264,6 +264,9 @@ HOSTILE_PICKLES = {
     # numpy allocated before reading
     "npy_header_length_4gb": lambda: b"\x93NUMPY\x02\x00" + struct.pack("<I", 0xFFFFFFF0) + b"{'descr'",
     "npy_version_1_79": lambda: b"\x93NUMPY\x01\x4f" + struct.pack("<I", 0xFFFFFFF0) + b"{'descr'",
+    # found by fuzz_unpickler: a dtype state tuple one field short segfaulted numpy 1.24's __setstate__
+    "dtype_state_crashing_numpy": lambda: b"\x80\x02cnumpy\ndtype\nX\x02\x00\x00\x00f8\x89\x88\x87R"
+                                          b"(K\x03X\x01\x00\x00\x00<NJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00tb.",
     "gzip_bomb": lambda: gzip.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", compresslevel=1),
     "zlib_bomb": lambda: zlib.compress(b"\x80\x04" + b"N0" * (48 << 20) + b"N.", 1),
 }
