@@ -81,6 +81,11 @@ Eigen::RowVectorXf Backbone::object_token(const Eigen::Ref<const Eigen::RowVecto
   return object_proj_(latent);
 }
 
+Eigen::RowVectorXf Backbone::token_embedding(std::int64_t token) const {
+  need(token >= 0 && token <= config_.codes, "token " + std::to_string(token) + " outside [0, codes]");
+  return token_embedding_.row(token);
+}
+
 Eigen::RowVectorXf Backbone::step_input(std::int64_t token, const Eigen::Ref<const RowMatrixF>& chunk) const {
   need(token >= 0 && token <= config_.codes, "token " + std::to_string(token) + " outside [0, codes]");
   need(chunk.rows() == config_.frames && chunk.cols() == config_.dof, "chunk must be (frames, dof)");

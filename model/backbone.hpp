@@ -48,6 +48,8 @@ class Backbone {
   // Token inputs (1, W), before positions.
   Eigen::RowVectorXf text_token(const Eigen::Ref<const Eigen::RowVectorXf>& feature) const;
   const Eigen::RowVectorXf& null_text() const { return null_text_; }
+  // E[token] (1, W), token in [0, codes]: a chunk's denoiser condition adds it (denoiser.token_condition).
+  Eigen::RowVectorXf token_embedding(std::int64_t token) const;
   Eigen::RowVectorXf scene_token(const Eigen::Ref<const Eigen::RowVectorXf>& latent) const;
   Eigen::RowVectorXf object_token(const Eigen::Ref<const Eigen::RowVectorXf>& latent) const;
   // A step's input from its token (null_token() for waypoints) and its normalised chunk (frames, dof).

@@ -32,7 +32,12 @@ Denoiser Denoiser::load(const WeightReader& r, int cond_dim) {
   c.cond_dim = cond_dim;
   if (c.dof <= 0 || c.frames <= 0 || c.width <= 0 || c.blocks < 0 || c.time_dim <= 0 || c.time_dim % 2)
     throw WeightFileError(r.file().path(), "", "metadata denoiser.* has a non-positive size or an odd time_dim");
-  d.in_proj_ = r.linear("in_proj", c.chunk(), c.width);
+  const std::string previous = r.meta_string("denoiser.previous_chunk", "0");
+  if (previous != "0" && previous != "1")
+    throw WeightFileError(r.file().path(), "", "metadata denoiser.previous_chunk = \"" + previous +
+                                                   "\": expected \"0\" or \"1\"");
+  c.previous_chunk = previous == "1";
+  d.in_proj_ = r.linear("in_proj", c.chunk() * (c.previous_chunk ? 2 : 1), c.width);
   d.cond_proj_ = r.linear("cond_proj", cond_dim, c.width);
   d.time_fc1_ = r.linear("time_fc1", c.time_dim, c.width);
   d.time_fc2_ = r.linear("time_fc2", c.width, c.width);
@@ -46,7 +51,76 @@ Denoiser Denoiser::load(const WeightReader& r, int cond_dim) {
   d.traj_std_ = r.vector("traj_std", c.dof);
   if ((d.traj_std_.array() <= 0).any() || !d.traj_std_.allFinite())
     throw WeightFileError(r.file().path(), r.prefix() + "traj_std", "must be positive and finite");
+  load_trajectory(r, d);
   return d;
+}
+
+// denoiser.trajectory and, for "chunk_relative", its dims and per-(frame, dof) statistics.
+void Denoiser::load_trajectory(const WeightReader& r, Denoiser& d) {
+  DenoiserConfig& c = d.config_;
+  const std::string token_condition = r.meta_string("denoiser.token_condition", "0");
+  if (token_condition != "0" && token_condition != "1")
+    throw WeightFileError(r.file().path(), "", "metadata denoiser.token_condition = \"" + token_condition +
+                                                   "\": expected \"0\" or \"1\"");
+  c.token_condition = token_condition == "1";
+  const std::string frame = r.meta_string("denoiser.object_frame", "world");
+  if (frame != "world" && !(frame == "root" && c.dof == 12))
+    throw WeightFileError(r.file().path(), "", "metadata denoiser.object_frame = \"" + frame +
+                                                   "\": expected \"world\", or \"root\" with denoiser.dof 12");
+  c.object_in_root_frame = frame == "root";
+  const std::string kind = r.meta_string("denoiser.trajectory", "absolute");
+  d.relative_ = Eigen::RowVectorXf::Zero(c.dof);
+  if (kind == "absolute") return;
+  if (kind != "chunk_relative")
+    throw WeightFileError(r.file().path(), "", "metadata denoiser.trajectory = \"" + kind +
+                                                   "\": expected \"absolute\" or \"chunk_relative\"");
+  c.chunk_relative = true;
+  const std::string dims = r.meta_string("denoiser.relative_dims", "");
+  std::size_t start = 0;
+  while (start < dims.size()) {
+    std::size_t end = dims.find(',', start);
+    if (end == std::string::npos) end = dims.size();
+    const std::string item = dims.substr(start, end - start);
+    const bool digits = !item.empty() && item.size() <= 3 && item.find_first_not_of("0123456789") == std::string::npos;
+    const int dim = digits ? std::stoi(item) : -1;
+    if (dim < 0 || dim >= c.dof)
+      throw WeightFileError(r.file().path(), "", "metadata denoiser.relative_dims = \"" + dims + "\": \"" + item +
+                                                     "\" is not a dof index below " + std::to_string(c.dof));
+    d.relative_[dim] = 1.0f;
+    start = end + 1;
+  }
+  d.chunk_mean_ = r.matrix("chunk_mean", c.frames, c.dof);
+  d.chunk_std_ = r.matrix("chunk_std", c.frames, c.dof);
+  if (!d.chunk_mean_.allFinite())
+    throw WeightFileError(r.file().path(), r.prefix() + "chunk_mean", "must be finite");
+  if ((d.chunk_std_.array() <= 0).any() || !d.chunk_std_.allFinite())
+    throw WeightFileError(r.file().path(), r.prefix() + "chunk_std", "must be positive and finite");
+}
+
+void Denoiser::to_internal(Eigen::Ref<RowMatrixF> rows) const {
+  if (config_.object_in_root_frame) rows.middleCols(6, 3) -= rows.leftCols(3);
+}
+
+void Denoiser::to_world(Eigen::Ref<RowMatrixF> rows) const {
+  if (config_.object_in_root_frame) rows.middleCols(6, 3) += rows.leftCols(3);
+}
+
+RowMatrixF Denoiser::chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
+                                    const Eigen::Ref<const Eigen::RowVectorXf>& anchor) const {
+  const int frames = config_.frames, dof = config_.dof;
+  if (chunk.rows() != frames || chunk.cols() != dof || anchor.size() != dof)
+    throw std::invalid_argument("Denoiser::chunk_to_world: chunk must be (" + std::to_string(frames) + ", " +
+                                std::to_string(dof) + ") and anchor (" + std::to_string(dof) + ")");
+  RowMatrixF out(frames, dof);
+  for (int i = 0; i < frames; ++i)
+    for (int j = 0; j < dof; ++j) {
+      if (!config_.chunk_relative) {
+        out(i, j) = chunk(i, j) * traj_std_[j] + traj_mean_[j];
+        continue;
+      }
+      out(i, j) = (relative_[j] * anchor[j] + chunk(i, j) * chunk_std_(i, j)) + chunk_mean_(i, j);
+    }
+  return out;
 }
 
 Eigen::RowVectorXf Denoiser::time_embedding(int t) const {
@@ -61,12 +135,21 @@ void Denoiser::condition(const Eigen::Ref<const RowMatrixF>& cme, RowMatrixF& ou
 
 void Denoiser::predict(const Eigen::Ref<const RowMatrixF>& x_t, const Eigen::Ref<const RowMatrixF>& cond,
                        const Eigen::Ref<const Eigen::RowVectorXf>& time_emb, RowMatrixF& x0,
-                       DenoiserWork& w) const {
+                       DenoiserWork& w, const Eigen::Ref<const Eigen::RowVectorXf>& prev) const {
   const Eigen::Index rows = cond.rows();
   if (x_t.rows() != 1 && x_t.rows() != rows)
     throw std::invalid_argument("Denoiser: x_t has " + std::to_string(x_t.rows()) + " rows for " +
                                 std::to_string(rows) + " conditions");
-  few_rows_forward(in_proj_, x_t, w.a);
+  if (config_.previous_chunk) {
+    if (prev.size() != config_.chunk())
+      throw std::invalid_argument("Denoiser: the previous chunk must have " + std::to_string(config_.chunk()) + " values");
+    w.in.resize(x_t.rows(), 2 * config_.chunk());
+    w.in.leftCols(config_.chunk()) = x_t;
+    w.in.rightCols(config_.chunk()).rowwise() = prev;
+    few_rows_forward(in_proj_, w.in, w.a);
+  } else {
+    few_rows_forward(in_proj_, x_t, w.a);
+  }
   w.h.resize(rows, config_.width);
   if (x_t.rows() == 1) w.h.rowwise() = w.a.row(0);  // one noisy chunk, several conditions (CFG)
   else w.h = w.a;

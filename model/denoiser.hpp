@@ -8,6 +8,17 @@
 // Tensor names under "denoiser.": in_proj, cond_proj, time_fc1, time_fc2, blocks.{i}.{ln,fc1,fc2},
 // ln_out, out_proj, traj_mean (dof), traj_std (dof). Metadata: denoiser.blocks, denoiser.width,
 // denoiser.dof, denoiser.frames (8), denoiser.time_dim (128); backbone.width is the CME size.
+// denoiser.trajectory: "absolute" (the default, files before it existed: a motion chunk is the
+// trajectory normalised by traj_mean / traj_std) or "chunk_relative": on denoiser.relative_dims
+// (comma-separated dof indices) a motion chunk is each frame's offset from the previous chunk's last
+// frame (chunk 0: from waypoint 0), every dim normalised per (frame, dof) by chunk_mean / chunk_std
+// (frames, dof). A chunk then starts where the previous one ended, whatever the denoiser's error.
+// denoiser.token_condition = "1": a motion chunk is denoised from CME + E[token chosen for its step]
+// (the backbone's token embedding), so the trajectory follows the body pose it goes with.
+// denoiser.object_frame = "root" (dof 12; absent: "world"): the denoiser's space holds the object's
+// translation (dims 6-8) relative to the root translation (dims 0-2) of the same frame.
+// denoiser.previous_chunk = "1": in_proj (2 chunk -> width) reads [x_t | prev], prev = the previous motion
+// chunk's denoised x0 (normalised; zeros for waypoints and chunk 0), so a chunk continues its velocity.
 #include <vector>
 
 #include "model/layers.hpp"
@@ -17,12 +28,16 @@ namespace unihm {
 
 struct DenoiserConfig {
   int dof = 6, frames = 8, width = 512, blocks = 5, cond_dim = 512, time_dim = 128;
+  bool chunk_relative = false;
+  bool token_condition = false;  // a motion chunk's CME + E[its token] (denoiser.token_condition = 1)
+  bool object_in_root_frame = false;  // denoiser.object_frame = root: dims 6-8 hold object - root
+  bool previous_chunk = false;        // in_proj reads [x_t | previous chunk] (denoiser.previous_chunk = 1)
   int chunk() const { return frames * dof; }
 };
 
 // Per-call buffers, reused across steps so the inner loop allocates nothing.
 struct DenoiserWork {
-  RowMatrixF h, ln, a, b;
+  RowMatrixF h, ln, a, b, in;
 };
 
 class Denoiser {
@@ -31,6 +46,13 @@ class Denoiser {
   const DenoiserConfig& config() const { return config_; }
   const Eigen::RowVectorXf& traj_mean() const { return traj_mean_; }
   const Eigen::RowVectorXf& traj_std() const { return traj_std_; }
+  // A denoised motion chunk (frames, dof), normalised, in world units; anchor (1, dof): the world
+  // trajectory at the previous chunk's last frame (chunk 0: waypoint 0). Absolute files ignore it.
+  RowMatrixF chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
+                            const Eigen::Ref<const Eigen::RowVectorXf>& anchor) const;
+  // World trajectory rows (rows, dof) <-> the denoiser's space (object_frame), in place.
+  void to_internal(Eigen::Ref<RowMatrixF> rows) const;
+  void to_world(Eigen::Ref<RowMatrixF> rows) const;
 
   // The timestep embedding time_fc2(SiLU(time_fc1(sinusoidal(t)))) (1, width): constant per t, so a
   // sampler computes it once per DDIM step.
@@ -38,11 +60,14 @@ class Denoiser {
   // cond_proj(cme) (rows, width): constant over a chunk's DDIM steps.
   void condition(const Eigen::Ref<const RowMatrixF>& cme, RowMatrixF& out) const;
   // x0 (rows, chunk) from x_t (1 or rows, chunk; one row is shared by every condition row), the
-  // projected condition (rows, width) and a time embedding (1, width).
+  // projected condition (rows, width) and a time embedding (1, width); prev (1, chunk): the previous
+  // chunk, read only by previous_chunk files (pass zeros where there is none).
   void predict(const Eigen::Ref<const RowMatrixF>& x_t, const Eigen::Ref<const RowMatrixF>& cond,
-               const Eigen::Ref<const Eigen::RowVectorXf>& time_emb, RowMatrixF& x0, DenoiserWork& work) const;
+               const Eigen::Ref<const Eigen::RowVectorXf>& time_emb, RowMatrixF& x0, DenoiserWork& work,
+               const Eigen::Ref<const Eigen::RowVectorXf>& prev) const;
 
  private:
+  static void load_trajectory(const WeightReader& reader, Denoiser& d);
   struct Block {
     nn::LayerNorm ln;
     nn::Linear fc1, fc2;
@@ -52,6 +77,8 @@ class Denoiser {
   std::vector<Block> blocks_;
   nn::LayerNorm ln_out_;
   Eigen::RowVectorXf traj_mean_, traj_std_;
+  RowMatrixF chunk_mean_, chunk_std_;  // (frames, dof), chunk_relative only
+  Eigen::RowVectorXf relative_;        // (dof): 1 on relative dims, 0 elsewhere
 };
 
 // [sin(t f_i), cos(t f_i)], f_i = 10000^(-i / (dim/2)), computed in double.

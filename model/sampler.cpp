@@ -46,6 +46,7 @@ struct Sampler::Run {
   float scale = 1;   // guidance scale
   BackboneState state;
   RowMatrixF hidden, last, cme, logits, cond, x0, x, guided;
+  Eigen::RowVectorXf prev;  // the previous motion chunk's normalised x0 (previous_chunk files); zeros first
   DenoiserWork work;
   SampleTiming timing;
 
@@ -53,6 +54,7 @@ struct Sampler::Run {
     scale = o.guidance ? *o.guidance : m.settings.guidance_scale;
     batch = scale == 1.0f ? 1 : 2;
     state = m.backbone.start(batch);
+    prev = Eigen::RowVectorXf::Zero(m.denoiser.config().chunk());
   }
 
   // Feeds n rows per batch row; leaves the CME (and logits) of each row's last position.
@@ -96,7 +98,7 @@ struct Sampler::Run {
     m.denoiser.condition(cme, cond);
     const auto& steps = sampler.schedule_.steps();
     for (std::size_t i = 0; i < steps.size(); ++i) {
-      m.denoiser.predict(x, cond, sampler.time_embeddings_.row(static_cast<Eigen::Index>(i)), x0, work);
+      m.denoiser.predict(x, cond, sampler.time_embeddings_.row(static_cast<Eigen::Index>(i)), x0, work, prev);
       guide(x0, guided);
       x = steps[i].x0_coef * guided + steps[i].xt_coef * x;
     }
@@ -195,34 +197,55 @@ SampleResult Sampler::sample(const SampleRequest& req, const SampleOptions& opt)
   // Stage 1: waypoints (normalised inside, world units in the result).
   const Eigen::RowVectorXf& mean = m.denoiser.traj_mean();
   const Eigen::RowVectorXf& std_ = m.denoiser.traj_std();
+  // The denoiser's space may differ from the world's (denoiser.object_frame): `internal` is the
+  // waypoint there; the result holds world waypoints.
   res.waypoints.resize(n_way, dof);
-  RowMatrixF repeated(fpt, dof);
+  RowMatrixF repeated(fpt, dof), internal(1, dof);
+  Eigen::RowVectorXf anchor;  // chunk 0's anchor: waypoint 0 in the denoiser's space
   for (int j = 0; j < n_way; ++j) {
     Eigen::RowVectorXf wp;
     if (req.waypoints) {
       res.waypoints.row(j) = req.waypoints->row(j);
-      wp = (req.waypoints->row(j) - mean).cwiseQuotient(std_);
+      internal = req.waypoints->row(j);
+      m.denoiser.to_internal(internal);
+      wp = (internal.row(0) - mean).cwiseQuotient(std_);
     } else {
       wp = run.denoise(static_cast<std::uint32_t>(j)).colwise().mean();
-      res.waypoints.row(j) = wp.cwiseProduct(std_) + mean;
+      internal = wp.cwiseProduct(std_) + mean;
+      res.waypoints.row(j) = internal;
+      m.denoiser.to_world(res.waypoints.row(j));
     }
+    if (j == 0) anchor = internal.row(0);
     repeated.rowwise() = wp;
     run.push_step(m.backbone.config().null_token(), repeated, j == n_way - 1);
   }
 
-  // Stage 2: tokens and trajectory chunks.
+  // Stage 2: tokens and trajectory chunks (world units; a chunk-relative file integrates each chunk
+  // from the previous one's last frame, chunk 0 from waypoint 0). The backbone sees them normalised.
   res.tokens.resize(static_cast<std::size_t>(n_tok));
   RowMatrixF traj(static_cast<Eigen::Index>(n_tok) * fpt, dof);
   for (int k = 0; k < n_tok; ++k) {
     res.tokens[static_cast<std::size_t>(k)] = run.choose_token(static_cast<std::uint32_t>(k));
+    if (m.denoiser.config().token_condition)  // the chunk goes with the token just chosen
+      run.cme.rowwise() += m.backbone.token_embedding(res.tokens[static_cast<std::size_t>(k)]);
     const RowMatrixF chunk = run.denoise(static_cast<std::uint32_t>(n_way + k));
-    traj.middleRows(static_cast<Eigen::Index>(k) * fpt, fpt) = chunk;
-    if (k + 1 < n_tok) run.push_step(res.tokens[static_cast<std::size_t>(k)], chunk, true);
+    run.prev = Eigen::Map<const Eigen::RowVectorXf>(chunk.data(), chunk.size());  // the next chunk's context
+    const RowMatrixF world = m.denoiser.chunk_to_world(chunk, anchor);
+    anchor = world.bottomRows(1);
+    traj.middleRows(static_cast<Eigen::Index>(k) * fpt, fpt) = world;
+    if (k + 1 >= n_tok) continue;
+    if (!m.denoiser.config().chunk_relative) {  // the normalised chunk itself, as absolute files always did
+      run.push_step(res.tokens[static_cast<std::size_t>(k)], chunk, true);
+      continue;
+    }
+    const RowMatrixF normalised = (world.array().rowwise() - mean.array()).rowwise() / std_.array();
+    run.push_step(res.tokens[static_cast<std::size_t>(k)], normalised, true);
   }
 
   t0 = Clock::now();
   res.body_pose = m.vae->decode(res.tokens).topRows(frames);
-  res.trajectory = (traj.topRows(frames).array().rowwise() * std_.array()).rowwise() + mean.array();
+  res.trajectory = traj.topRows(frames);
+  m.denoiser.to_world(res.trajectory);
   run.timing.decoder_ms = ms_since(t0);
   run.timing.total_ms = ms_since(t_start);
   res.timing = run.timing;

@@ -227,7 +227,8 @@ TEST_CASE("Backbone and denoiser are bit-identical with 1 and 2 OpenMP threads",
     bb.token_logits(hidden, logits);
     DenoiserWork work;
     dn.condition(cme, cond);
-    dn.predict(random_rows(1, 8 * kDof, 6), cond, dn.time_embedding(951), x0, work);
+    dn.predict(random_rows(1, 8 * kDof, 6), cond, dn.time_embedding(951), x0, work,
+               Eigen::RowVectorXf::Zero(8 * kDof));
     RowMatrixF all(1, cme.size() + logits.size() + x0.size());
     all << cme.reshaped<Eigen::RowMajor>().transpose(), logits.reshaped<Eigen::RowMajor>().transpose(),
         x0.reshaped<Eigen::RowMajor>().transpose();
@@ -272,7 +273,9 @@ TEST_CASE("Denoiser: sinusoidal embedding and shape checks", "[sampler]") {
   const Denoiser dn = Denoiser::load(WeightReader(f, "denoiser."), kW);
   RowMatrixF x0, cond = random_rows(2, dn.config().width, 7);
   DenoiserWork work;
-  CHECK_THROWS_AS(dn.predict(random_rows(3, 8 * kDof, 1), cond, dn.time_embedding(1), x0, work), std::invalid_argument);
+  CHECK_THROWS_AS(dn.predict(random_rows(3, 8 * kDof, 1), cond, dn.time_embedding(1), x0, work,
+                             Eigen::RowVectorXf::Zero(8 * kDof)),
+                  std::invalid_argument);
   // A wrongly shaped tensor names the file and the tensor.
   CHECK_THROWS_WITH(Denoiser::load(WeightReader(f, "denoiser."), kW + 1), Catch::Contains("denoiser.cond_proj.weight"));
 }

@@ -219,3 +219,161 @@ def test_paper_size_one_short_sample(tmp_path):
     ref = model.sample("a person walks forward", frames=40, seed=6)
     got = sampler.sample("a person walks forward", seed=6, frames=40)
     compare(ref, got, 6)
+
+
+# Chunk-relative trajectories (denoiser.trajectory = chunk_relative): each motion chunk is integrated
+# from the previous chunk's last frame (chunk 0 from waypoint 0) on the relative dims.
+# REL also conditions each motion chunk on its token (denoiser.token_condition); HOI_REL does not.
+REL = dict(SMALL, denoiser=dict(SMALL["denoiser"], trajectory="chunk_relative", relative_dims=(0, 2, 3, 4, 5),
+                                token_condition=True, previous_chunk=True))
+HOI_REL = dict(HOI, denoiser=dict(HOI["denoiser"], trajectory="chunk_relative",
+                                  relative_dims=(0, 2, 3, 4, 5, 6, 8, 9, 10, 11)))
+# the committed HOI file's choice: the object's translation relative to the root's (denoiser.object_frame)
+HOI_ROOT = dict(HOI, denoiser=dict(HOI["denoiser"], trajectory="chunk_relative", relative_dims=(0, 2, 3, 4, 5, 9, 10, 11),
+                                   token_condition=True, object_frame="root"))
+
+
+@pytest.fixture(scope="module")
+def relative(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sampler") / "relative.safetensors"
+    return write(REL, path, 13), ue.Sampler(str(path)), path
+
+
+@pytest.mark.parametrize("frames,guidance", [(70, None), (45, 1.0), (96, 4.0)])
+def test_chunk_relative_matches_twin(relative, frames, guidance):
+    model, sampler, _ = relative
+    ref = model.sample("a person walks in a circle", frames=frames, seed=5, guidance=guidance)
+    got = sampler.sample("a person walks in a circle", seed=5, frames=frames, guidance=guidance)
+    compare(ref, got, 6)
+
+
+def test_chunk_relative_integrates_from_the_previous_chunk(relative, tmp_path):
+    """With chunk_std ~0 the denoiser's output no longer matters and a chunk is its anchor plus
+    chunk_mean: chunk_mean[i, x] = 0.1 (i + 1) must give x = waypoint 0 + 0.1 (n + 1) on every frame n,
+    across chunk boundaries (relative dim), while the height (dim 1, absolute) is chunk_mean[n % 8, 1]."""
+    from reference.safetensors_io import load_file, save_file
+    _, _, path = relative
+    tensors, meta = load_file(str(path))
+    assert meta["denoiser.trajectory"] == "chunk_relative" and meta["denoiser.relative_dims"] == "0,2,3,4,5"
+    assert meta["denoiser.token_condition"] == "1" and meta["denoiser.previous_chunk"] == "1"
+    t = dict(tensors)
+    t["denoiser.chunk_std"] = np.full_like(tensors["denoiser.chunk_std"], 1e-7)
+    t["denoiser.chunk_mean"] = tensors["denoiser.chunk_mean"].copy()
+    t["denoiser.chunk_mean"][:, 0] = 0.1 * np.arange(1, 9)
+    t["denoiser.chunk_mean"][:, 1] = np.linspace(-0.2, 0.3, 8)
+    line = tmp_path / "line.safetensors"
+    save_file(t, str(line), meta)
+    got = ue.Sampler(str(line)).sample("a person jumps", seed=2, frames=61)
+    compare(twin.UniHM.from_file(str(line)).sample("a person jumps", frames=61, seed=2), got, 6)
+    traj, n = got["trajectory"], np.arange(61)
+    np.testing.assert_allclose(traj[:, 0], got["waypoints"][0, 0] + 0.1 * (n + 1), atol=1e-4)
+    np.testing.assert_allclose(traj[:, 1], np.linspace(-0.2, 0.3, 8)[n % 8], atol=1e-5)
+
+
+@pytest.mark.parametrize("cfg", [HOI_REL, HOI_ROOT], ids=["object_world", "object_root"])
+def test_chunk_relative_hoi_and_float16(tmp_path, cfg):
+    from reference.safetensors_io import load_file, save_file
+    f32 = tmp_path / "f32.safetensors"
+    twin.UniHM.from_config(cfg, seed=14).export(str(f32))
+    tensors, meta = load_file(str(f32))
+    half = {k: (v.astype(np.float16) if v.ndim >= 2 and "chunk_" not in k else v) for k, v in tensors.items()}
+    path = tmp_path / "f16.safetensors"
+    save_file(half, str(path), meta)
+    model, sampler = twin.UniHM.from_file(str(path)), ue.Sampler(str(path))
+    rng = np.random.default_rng(8)
+    points = rng.normal(0, 0.2, (128, 3)).astype(np.float32)
+    way = rng.normal(0, 0.5, (math.ceil(50 / 30), 12)).astype(np.float32)
+    for kwargs in ({}, {"object_points": points}, {"object_points": points, "waypoints": way}):
+        ref = model.sample("a person carries the box", frames=50, seed=6, **kwargs)
+        got = sampler.sample("a person carries the box", seed=6, frames=50, **kwargs)
+        compare(ref, got, 12)
+
+
+@pytest.mark.parametrize("key,value,message", [
+    ("denoiser.trajectory", "velocity", "denoiser.trajectory"),
+    ("denoiser.relative_dims", "0,6", "relative_dims"),
+    ("denoiser.relative_dims", "0,x", "relative_dims"),
+    ("denoiser.token_condition", "yes", "token_condition"),
+    ("denoiser.object_frame", "root", "object_frame"),  # dof 6: there is no object
+    ("denoiser.object_frame", "body", "object_frame"),
+    ("denoiser.previous_chunk", "2", "previous_chunk"),
+    ("denoiser.previous_chunk", "0", "in_proj"),  # the file's in_proj reads 2 chunks
+])
+def test_chunk_relative_metadata_is_checked(relative, tmp_path, key, value, message):
+    from reference.safetensors_io import load_file, save_file
+    _, _, path = relative
+    tensors, meta = load_file(str(path))
+    bad = tmp_path / "bad.safetensors"
+    save_file(tensors, str(bad), dict(meta, **{key: value}))
+    with pytest.raises(Exception, match=message):
+        ue.Sampler(str(bad))
+
+
+def test_chunk_relative_statistics_are_checked(relative, tmp_path):
+    from reference.safetensors_io import load_file, save_file
+    _, _, path = relative
+    tensors, meta = load_file(str(path))
+    for name, value in (("denoiser.chunk_std", 0.0), ("denoiser.chunk_mean", np.nan)):
+        t = dict(tensors)
+        t[name] = tensors[name].copy()
+        t[name][3, 1] = value
+        bad = tmp_path / "bad.safetensors"
+        save_file(t, str(bad), meta)
+        with pytest.raises(Exception, match=name.split(".")[1]):
+            ue.Sampler(str(bad))
+    t = {k: v for k, v in tensors.items() if k != "denoiser.chunk_std"}
+    save_file(t, str(tmp_path / "missing.safetensors"), meta)
+    with pytest.raises(Exception, match="chunk_std"):
+        ue.Sampler(str(tmp_path / "missing.safetensors"))
+
+
+def test_token_condition_changes_the_chunks(relative, tmp_path):
+    """The same file with denoiser.token_condition = 0 samples other trajectories (the token embedding
+    really enters the chunks' condition), and both sides agree either way."""
+    from reference.safetensors_io import load_file, save_file
+    _, sampler, path = relative
+    tensors, meta = load_file(str(path))
+    off = tmp_path / "off.safetensors"
+    save_file(tensors, str(off), dict(meta, **{"denoiser.token_condition": "0"}))
+    a = sampler.sample("a person runs", seed=3, frames=40)
+    b = ue.Sampler(str(off)).sample("a person runs", seed=3, frames=40)
+    compare(twin.UniHM.from_file(str(off)).sample("a person runs", frames=40, seed=3), b, 6)
+    assert np.abs(a["trajectory"] - b["trajectory"]).max() > 1e-3
+
+
+def test_object_root_frame_round_trip(tmp_path):
+    """object_frame root: given world waypoints come back unchanged, the sampled object translation is
+    world (= the denoiser's object - root offset plus the root), and the twin agrees."""
+    path = tmp_path / "root.safetensors"
+    model = write(HOI_ROOT, path, 15)
+    sampler = ue.Sampler(str(path))
+    assert sampler.config["metadata"]["denoiser.object_frame"] == "root"
+    way = np.random.default_rng(3).normal(0, 0.5, (2, 12)).astype(np.float32)
+    points = np.random.default_rng(4).normal(0, 0.2, (128, 3)).astype(np.float32)
+    got = sampler.sample("a person lifts the box", seed=1, frames=40, waypoints=way, object_points=points)
+    np.testing.assert_array_equal(got["waypoints"], way)
+    compare(model.sample("a person lifts the box", frames=40, seed=1, waypoints=way, object_points=points), got, 12)
+    internal = model.denoiser.to_internal(torch.as_tensor(got["trajectory"]))
+    np.testing.assert_allclose(internal[:, 6:9].numpy(), got["object_trans"] - got["root_trans"], atol=1e-6)
+    np.testing.assert_allclose(model.denoiser.to_world(internal).numpy(), got["trajectory"], atol=1e-6)
+
+
+def test_previous_chunk_is_read(relative, tmp_path):
+    """previous_chunk: zeroing in_proj's columns for the previous chunk changes the motion chunks after
+    the first, and not the waypoints or chunk 0 (they see zeros); both sides agree."""
+    from reference.safetensors_io import load_file, save_file
+    _, sampler, path = relative
+    tensors, meta = load_file(str(path))
+    w = tensors["denoiser.in_proj.weight"]
+    assert w.shape[1] == 2 * 8 * 6
+    t = dict(tensors)
+    t["denoiser.in_proj.weight"] = w.copy()
+    t["denoiser.in_proj.weight"][:, 48:] = 0
+    blind = tmp_path / "blind.safetensors"
+    save_file(t, str(blind), meta)
+    way = np.zeros((2, 6), np.float32)
+    a = sampler.sample("a person runs", seed=3, frames=40, waypoints=way, guidance=1.0)
+    b = ue.Sampler(str(blind)).sample("a person runs", seed=3, frames=40, waypoints=way, guidance=1.0)
+    compare(twin.UniHM.from_file(str(blind)).sample("a person runs", frames=40, seed=3, waypoints=way, guidance=1.0), b, 6)
+    np.testing.assert_array_equal(a["trajectory"][:8], b["trajectory"][:8])
+    assert np.abs(a["trajectory"][8:] - b["trajectory"][8:]).max() > 1e-3

@@ -113,9 +113,7 @@ def test_bodies_are_plausible(samples):
         lowest = j[:, :, 1].min(axis=1)
         assert -0.25 < np.median(lowest) < 0.3, (i, np.median(lowest))
         assert (j[:, 15, 1] > pelvis).mean() > 0.9  # head above the pelvis
-        # Not asserted: a human pace of the root. This small checkpoint's root trajectory jitters and
-        # jumps where one 8-frame chunk meets the next (pelvis speeds of 10-36 m/s occur); the
-        # trajectory, not the body pose, is what keeps its FID high (see the test below).
+        # The pace of the root and the feet: test_t2m_root_steps_and_feet below.
 
 
 def test_better_than_chance_on_the_embedded_evaluator(samples, test_split):
@@ -288,9 +286,7 @@ def test_scene_walks_avoid_the_furniture(scene_samples, scene_bench):
     travel = [float(np.linalg.norm(s["joints"][-1, 0, [0, 2]] - s["joints"][0, 0, [0, 2]])) for s in samples]
     print({"unihm": np.mean(ours), "through": np.mean(straight), "ground truth": np.mean(gt),
            "travel": np.median(travel)})
-    # measured (mean over 40 walks): unihm 0.094, through 0.333, ground truth 0.0; median pelvis travel
-    # 3.31 m (the walks go 2.8-4 m from start to goal). Not asserted: a human pace; the sampled root
-    # jumps ~0.25 m where 8-frame chunks meet (pelvis speed 7.4 m/s at chunk boundaries, 1.5 m/s inside)
+    # the pace of the root and the feet: test_scene_root_steps_and_feet below
     assert np.mean(ours) < 0.5 * np.mean(straight)
     assert np.median(travel) > 1.5
 
@@ -325,3 +321,83 @@ def test_cli_samples_the_conditioned_checkpoints(cli, tmp_path, hoi_bench, scene
     z = np.load(tmp_path / "sc.npz")
     assert str(z["scene_name"][0]) == room
     np.testing.assert_allclose(z["joints"][0], scene_samples[1][0]["joints"], atol=1e-5)
+
+
+# ------------------------------------------------------------------ motion statistics of every checkpoint
+# scripts/motion_stats.py's statistics of a handful of sampled prompts per checkpoint against the same
+# prompts' ground truth. The bounds are the ones model/README.md states for the committed files (measured
+# there on the demo's sets); a checkpoint whose root steps or feet leave them fails here.
+def _motion_stats():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("motion_stats", ROOT / "scripts" / "motion_stats.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.motion_stats
+
+
+def _stats_of(samples, lengths):
+    T = max(int(x) for x in lengths)
+    joints = np.zeros((len(samples), T, 22, 3), np.float32)
+    for i, s in enumerate(samples):
+        joints[i, :len(s["joints"])] = s["joints"]
+    return _motion_stats()(np, unihm_eval, joints, np.asarray(lengths))
+
+
+def _check_motion_stats(ours, gt, bounds):
+    print({"sampled": {k: round(v, 4) for k, v in ours.items()}, "ground truth": {k: round(v, 4) for k, v in gt.items()}})
+    assert abs(ours["step_mean"] / gt["step_mean"] - 1) < bounds["step_mean"], "root step mean"
+    assert abs(ours["step_p99"] / gt["step_p99"] - 1) < bounds["step_p99"], "root step p99"
+    assert ours["boundary_max"] < bounds["boundary_max"] * gt["step_p99"], "largest step across a chunk boundary"
+    assert ours["foot_below_1cm"] < bounds["foot_below_1cm"], "frames with a foot below -1 cm"
+    assert ours["foot_min"] > bounds["foot_min"], "lowest foot (m)"
+    assert ours["foot_sliding"] < bounds["foot_sliding"] * gt["foot_sliding"], "foot sliding"
+
+
+
+# Bounds per committed checkpoint, measured on the prompts below (model/README.md "Motion statistics"
+# gives the values and the issue's targets): root step mean / p99 as relative distance to ground truth's,
+# the largest step across a chunk boundary in units of ground truth's step p99, the fraction of frames
+# with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured:
+#   t2m   (128 prompts): +1.3% / -3.7%, 2.02, 0.062, -0.297 m, 2.3x
+#   hoi   (40):          -3.9% / -14.6%, 1.04, 0.142, -0.122 m, 7.3x
+#   scene (40):          +0.6% / +3.4%, 1.59, 0.056, -0.079 m, 5.4x
+# The feet are the VAE's (model/README.md finding 5), so their bounds are far from the targets.
+BOUNDS = {
+    "t2m": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.5, foot_below_1cm=0.10, foot_min=-0.40, foot_sliding=3.5),
+    "hoi": dict(step_mean=0.2, step_p99=0.25, boundary_max=2.0, foot_below_1cm=0.20, foot_min=-0.20, foot_sliding=12),
+    "scene": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.10, foot_min=-0.15, foot_sliding=9),
+}
+
+
+def test_t2m_root_steps_and_feet(raw_samples, test_split):
+    gt = test_split["test"]
+    lengths = gt["lengths"][:PROMPTS]
+    _check_motion_stats(_stats_of(raw_samples, lengths),
+                        _motion_stats()(np, unihm_eval, gt["joints"][:PROMPTS], lengths), BOUNDS["t2m"])
+
+
+def test_hoi_root_steps_and_feet(hoi_samples, hoi_bench):
+    gt = hoi_bench["test"]
+    lengths = gt["lengths"][:COND_PROMPTS]
+    _check_motion_stats(_stats_of(hoi_samples[1], lengths),
+                        _motion_stats()(np, unihm_eval, gt["joints"][:COND_PROMPTS], lengths), BOUNDS["hoi"])
+
+
+def test_scene_root_steps_and_feet(scene_samples, scene_bench):
+    gt = scene_bench["test"]
+    lengths = gt["lengths"][:COND_PROMPTS]
+    _check_motion_stats(_stats_of(scene_samples[1], lengths),
+                        _motion_stats()(np, unihm_eval, gt["joints"][:COND_PROMPTS], lengths), BOUNDS["scene"])
+
+
+def test_committed_files_record_their_trajectory_parametrisation():
+    """The three files are chunk-relative with the token condition; the HOI file keeps the object in the
+    root's frame; each has its training log and learning curves beside it."""
+    for path, frame in ((WEIGHTS, None), (HOI_WEIGHTS, "root"), (SCENE_WEIGHTS, None)):
+        meta = unihm_eval.Sampler(path).config["metadata"]
+        assert meta["denoiser.trajectory"] == "chunk_relative" and meta["denoiser.token_condition"] == "1", path
+        assert meta.get("denoiser.object_frame") == frame, path
+        stem = path.name.split(".")[0]
+        log = path.parent / "logs" / f"{stem}.log"
+        assert log.exists() and "epoch 1/" in log.read_text(), log
+        assert (path.parent / "logs" / f"{stem}_curves.html").exists()

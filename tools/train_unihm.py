@@ -17,9 +17,9 @@ fixed thread count). Only the TRAIN split of the benchmark (--benchmark-seed, th
 is used for training and for every normalisation statistic; the test split (disjoint generator seeds) is
 only used at the end, for the record (VAE joint error, token accuracy).
 
-About 9-11 minutes on one core of the shared 2-core development machine (--threads 1; two threads ran
-several times slower there) for t2m; hoi 17 min and scene 15.5 min there with another training running
-beside them (hoi: VAE 263 s + phase 2 718 s; scene: 123 s + 797 s). Two phases (docs/protocol.md 6,
+Times on the shared 2-core development machine (--threads 1; two threads ran several times slower there),
+each with another training beside it: t2m 1603 s (VAE 638 s + phase 2 929 s, 16384 motions), hoi 622 s
+(110 + 484), scene 464 s (107 + 328). Two phases (docs/protocol.md 6,
 unihm_spec.md):
   1. LFQ-VAE on body_pose (T, 63): L2 reconstruction (radians) + LFQ commitment + entropy terms, on
      random crops whose length (a multiple of 8 frames) varies per batch, so the attention layer sees
@@ -53,7 +53,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 TASK_DEFAULTS = {
     "t2m": {"out": str(ROOT / "model/weights/unihm_synthetic.safetensors")},
     "hoi": {"out": str(ROOT / "model/weights/unihm_synthetic_hoi.safetensors"), "train_motions": 1200,
-            "test_motions": 150, "vae_epochs": 16, "epochs": 30},
+            "test_motions": 150, "vae_epochs": 16, "epochs": 30, "relative_dims": "0,2,3,4,5,9,10,11",
+            "object_frame": "root"},
     # the walks' body poses are alike: at entropy weight 0.1 the LFQ collapsed to 3 codes (49 mm held-out
     # joint error); 0.15 keeps thousands (9 mm). With x0 weight 2 the backbone spent itself memorising
     # those tokens (train / test token accuracy 0.93 / 0.25) and the chunks' x0 error from pure noise
@@ -61,7 +62,7 @@ TASK_DEFAULTS = {
     # noisy trajectory inputs (the backbone sees its own imperfect chunks when sampling)
     "scene": {"out": str(ROOT / "model/weights/unihm_synthetic_scene.safetensors"), "train_motions": 1200,
               "test_motions": 128, "vae_epochs": 12, "epochs": 24, "entropy_weight": 0.15, "x0_weight": 6.0,
-              "input_noise": 0.05},
+              "input_noise": 0.05, "guidance": 2.5},
 }
 # Arguments the t2m checkpoint predates: kept out of its provenance so its file stays bit for bit.
 CONDITION_ARGS = ("task", "object_points", "object_dim", "scene_width", "scene_layers", "scene_latent")
@@ -72,7 +73,8 @@ def parse_args(argv=None):
     p.add_argument("--task", choices=sorted(TASK_DEFAULTS), default="t2m")
     p.add_argument("--build-dir", default="build")
     p.add_argument("--out", default=None, help="default: the task's file in model/weights/")
-    p.add_argument("--train-motions", type=int, default=2048)
+    p.add_argument("--train-motions", type=int, default=16384,
+                   help="the generator has no limit; 16384 halved the t2m FID of 8192 (model/README.md)")
     p.add_argument("--test-motions", type=int, default=256, help="held out, for the record only")
     p.add_argument("--benchmark-seed", type=int, default=2024, help="the demo's generator seed")
     p.add_argument("--seed", type=int, default=0)
@@ -86,7 +88,7 @@ def parse_args(argv=None):
     p.add_argument("--vae-res-blocks", type=int, default=2)
     p.add_argument("--vae-heads", type=int, default=4)
     p.add_argument("--code-dim", type=int, default=13)
-    p.add_argument("--vae-epochs", type=int, default=14, help="passes of one 80-frame crop per training motion")
+    p.add_argument("--vae-epochs", type=int, default=5, help="passes of one 80-frame crop per training motion")
     p.add_argument("--vae-batch-frames", type=int, default=2048, help="frames per batch (crops x length)")
     p.add_argument("--vae-lr", type=float, default=2e-3)
     p.add_argument("--commit-weight", type=float, default=0.25)
@@ -102,7 +104,7 @@ def parse_args(argv=None):
     p.add_argument("--ffn", type=int, default=512)
     p.add_argument("--denoiser-blocks", type=int, default=3)
     p.add_argument("--denoiser-width", type=int, default=128)
-    p.add_argument("--epochs", type=int, default=18)
+    p.add_argument("--epochs", type=int, default=7)
     p.add_argument("--batch-size", type=int, default=32)
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--noise-draws", type=int, default=4, help="noised copies of every chunk per step")
@@ -110,8 +112,23 @@ def parse_args(argv=None):
                    help="x0 MSE weight against the token cross-entropy (the trajectory is the harder part)")
     p.add_argument("--input-noise", type=float, default=0.0,
                    help="std of the noise on the backbone's trajectory inputs in training (normalised units)")
+    p.add_argument("--trajectory", choices=("absolute", "chunk_relative"), default="chunk_relative",
+                   help="the denoiser's motion chunks: absolute (normalised trajectory, the checkpoints before "
+                        "2026-12-20) or offsets from the previous chunk's last frame on --relative-dims")
+    p.add_argument("--relative-dims", default="0,2,3,4,5",
+                   help="trajectory dims that are chunk-relative: root x, z and orientation; the root height "
+                        "(1) stays absolute so it cannot drift below the floor")
+    p.add_argument("--token-condition", type=int, choices=(0, 1), default=1,
+                   help="1: a motion chunk's denoiser condition also gets its step's token embedding")
+    p.add_argument("--object-frame", choices=("world", "root"), default="world",
+                   help="hoi: the object's translation in world coordinates or relative to the root's (same frame)")
+    p.add_argument("--previous-chunk", type=int, choices=(0, 1), default=0,
+                   help="1: the denoiser also reads the previous motion chunk (smoother, but slower walks and a "
+                        "higher FID on the validation split; model/README.md)")
     p.add_argument("--text-dropout", type=float, default=0.1)
-    p.add_argument("--guidance", type=float, default=2.5, help="stored as sampler.guidance_scale")
+    p.add_argument("--guidance", type=float, default=1.0,
+                   help="stored as sampler.guidance_scale (not used in training; chosen per task on a validation "
+                        "split, model/README.md)")
     # hoi / scene condition encoders (small configurations of the paper's PointNet++ and voxel ViT)
     p.add_argument("--object-points", type=int, default=512, help="surface points per object (object.num_points)")
     p.add_argument("--object-dim", type=int, default=128, help="object latent (object.dim)")
@@ -335,14 +352,15 @@ class Sequences:
     frames 0, fps, 2 fps, ... < T) and normalised chunks (K, 8, dof) (edge-padded to whole tokens);
     grouped by W, the number of waypoint steps, so a batch shares its layout [text][W][K]."""
 
-    def __init__(self, np, split, tokens, mean, std, fps, fpt):
-        self.tokens, self.way, self.chunks = [], [], []
+    def __init__(self, np, split, tokens, mean, std, fps, fpt, denoiser):
+        self.tokens, self.way, self.chunks, self.targets = [], [], [], []
         for i, tr in enumerate(split["traj"]):
             n = (tr - mean) / std
             K = len(tokens[i])
             self.tokens.append(tokens[i])
             self.way.append(np.ascontiguousarray(n[::fps]))
             self.chunks.append(edge_pad(np, n, K * fpt).reshape(K, fpt, -1))
+            self.targets.append(denoiser_targets(np, denoiser, tr, K, fpt))
         self.texts = split["texts"]
         self.names = split.get("names")  # each motion's object / room (hoi, scene), or None
         self.buckets = {}
@@ -362,14 +380,45 @@ class Sequences:
         tok = np.zeros((len(idx), K), np.int64)
         mask = np.zeros((len(idx), K), bool)
         ch = np.zeros((len(idx), K) + self.chunks[idx[0]].shape[1:], np.float32)
+        tg = np.zeros_like(ch)
         for b, i in enumerate(idx):
             k = len(self.tokens[i])
             tok[b, :k], mask[b, :k] = self.tokens[i], True
             ch[b, :k], ch[b, k:] = self.chunks[i], self.chunks[i][-1]
+            tg[b, :k], tg[b, k:] = self.targets[i], self.targets[i][-1]
         way = np.stack([self.way[i] for i in idx])
         names = [self.names[i] for i in idx] if self.names else None
         return (torch.from_numpy(way), torch.from_numpy(tok), torch.from_numpy(ch), torch.from_numpy(mask), captions,
-                names)
+                names, torch.from_numpy(tg))
+
+
+def world_chunks(np, tr, K, fpt):
+    """(K, fpt, dof) world trajectory chunks (edge-padded) and each chunk's anchor (K, dof): the
+    previous chunk's last frame, for chunk 0 the first frame (waypoint 0)."""
+    ch = edge_pad(np, tr, K * fpt).reshape(K, fpt, -1)
+    anchor = np.concatenate([tr[:1], ch[:-1, -1]], 0)
+    return ch, anchor
+
+
+def denoiser_targets(np, denoiser, tr, K, fpt):
+    """The denoiser's x0 targets (K, fpt, dof) of one motion, in its trajectory parametrisation."""
+    import torch
+    ch, anchor = world_chunks(np, tr, K, fpt)
+    with torch.no_grad():
+        out = denoiser.world_to_chunk(torch.from_numpy(ch), torch.from_numpy(anchor)[:, None, :])
+    return out.numpy().astype(np.float32)
+
+
+def chunk_statistics(np, denoiser, trajs, K_of, fpt):
+    """chunk_mean / chunk_std (fpt, dof) of the training motions' chunks: offsets from the anchor on
+    the relative dims, absolute values elsewhere (std floored at 1 mm / 1 mrad)."""
+    mask = denoiser.rel_mask.numpy()
+    rows = []
+    for tr, K in zip(trajs, K_of):
+        ch, anchor = world_chunks(np, tr, K, fpt)
+        rows.append(ch - mask * anchor[:, None, :])
+    x = np.concatenate(rows, 0).astype(np.float64)
+    return x.mean(0).astype(np.float32), np.maximum(x.std(0), 1e-3).astype(np.float32)
 
 
 def text_features(model, captions):
@@ -382,7 +431,7 @@ def sequence_losses(torch, F, model, seqs, batch, drop, noise_draws, remap, inpu
     token head's class of every code (-1: a code the head does not have; never a training target):
     cross-entropy over the tokens the head has, accuracy over all (an absent code counts as a miss).
     conditions: Conditions (hoi / scene) turning the batch's object / room names into latents."""
-    way, tok, ch, mask, captions, names = batch
+    way, tok, ch, mask, captions, names, tg = batch
     feat = text_features(model, captions)
     latents = conditions(names) if conditions is not None else {}
     # the backbone's trajectory inputs get a little noise in training (at sampling they are the
@@ -391,19 +440,28 @@ def sequence_losses(torch, F, model, seqs, batch, drop, noise_draws, remap, inpu
     if input_noise > 0:
         way_in, ch_in = way + input_noise * torch.randn_like(way), ch + input_noise * torch.randn_like(ch)
     logits, cme_w, cme_c = model.teacher_forcing(feat, way_in, tok, ch_in, drop_text=drop, **latents)
+    if model.denoiser.token_condition:  # the chunk also sees its own (true) token, as when sampling
+        cme_c = cme_c + model.backbone.token_embedding(tok)
     target = remap[tok]
     known = mask & (target >= 0)
     ce = F.cross_entropy(logits[known], target[known])
     acc = (logits[mask].argmax(-1) == target[mask]).float().mean()
     B, W, K, fpt, dof = way.shape[0], way.shape[1], ch.shape[1], ch.shape[2], ch.shape[3]
     # the chunk a waypoint step stands for: the waypoint held over the token's frames
-    x0 = torch.cat([way[:, :, None, :].expand(B, W, fpt, dof).reshape(B, W, -1), ch.reshape(B, K, -1)], 1)
+    x0 = torch.cat([way[:, :, None, :].expand(B, W, fpt, dof).reshape(B, W, -1), tg.reshape(B, K, -1)], 1)
     cme = torch.cat([cme_w, cme_c], 1)
     valid = torch.cat([torch.ones(B, W, dtype=torch.bool), mask], 1)
+    prev = None
+    if model.denoiser.previous_chunk:  # each motion chunk's context: the previous true chunk (zeros first)
+        zeros = torch.zeros(B, W + 1, fpt * dof)
+        prev = torch.cat([zeros, tg[:, :-1].reshape(B, K - 1, -1)], 1)
+        if input_noise > 0:
+            prev = prev + input_noise * torch.randn_like(prev)
+        prev = prev[valid].repeat(noise_draws, 1)
     x0, cme = x0[valid].repeat(noise_draws, 1), cme[valid].repeat(noise_draws, 1)
     t = torch.randint(0, len(model.schedule.alphas_cumprod), (x0.shape[0],))
     x_t = model.q_sample(x0, t, torch.randn_like(x0))
-    mse = F.mse_loss(model.denoiser(x_t, cme, t), x0)
+    mse = F.mse_loss(model.denoiser(x_t, cme, t, prev), x0)
     return ce, mse, acc
 
 
@@ -573,7 +631,11 @@ def build_model(np, torch, twin, vae, data, args):
     max_len = conds + math.ceil(data.max_frames / data.fps) + math.ceil(data.max_frames / fpt)
     backbone = twin.Backbone(vae.num_codes, dof, args.text_dim, scene_dim, object_dim, layers=args.layers,
                              heads=args.heads, width=args.width, ffn=args.ffn, max_len=max_len, frames=fpt)
-    denoiser = twin.Denoiser(args.width, dof=dof, frames=fpt, width=args.denoiser_width, blocks=args.denoiser_blocks)
+    rel = [int(d) for d in args.relative_dims.split(",") if d.strip()] if args.trajectory != "absolute" else []
+    denoiser = twin.Denoiser(args.width, dof=dof, frames=fpt, width=args.denoiser_width, blocks=args.denoiser_blocks,
+                             trajectory=args.trajectory, relative_dims=rel, token_condition=bool(args.token_condition),
+                             object_frame=args.object_frame if dof == 12 else "world",
+                             previous_chunk=bool(args.previous_chunk))
     sampler = {"fps": data.fps, "max_frames": data.max_frames, "guidance_scale": args.guidance,
                "rest_joints": [float(x) for x in data.rest.reshape(-1)]}
     scene, obj = condition_encoders(args)
@@ -618,7 +680,8 @@ def export(np, model, args):
     from reference import safetensors_io
     tensors, meta = model.export_tensors()
     if not args.fp32:
-        tensors = {k: (v.astype(np.float16) if v.ndim >= 2 else v) for k, v in tensors.items()}
+        stats = ("denoiser.chunk_mean", "denoiser.chunk_std")  # normalisation statistics stay float32
+        tensors = {k: (v.astype(np.float16) if v.ndim >= 2 and k not in stats else v) for k, v in tensors.items()}
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     safetensors_io.save_file(tensors, str(out), meta)
@@ -627,8 +690,36 @@ def export(np, model, args):
     print(f"wrote {out} ({n / 1e6:.2f} M values, {out.stat().st_size / 1e6:.2f} MB)", flush=True)
 
 
+class Tee:
+    """stdout that also keeps every line, for the run's log file."""
+
+    def __init__(self, stream):
+        self.stream, self.parts = stream, []
+
+    def write(self, text):
+        self.parts.append(text)
+        return self.stream.write(text)
+
+    def flush(self):
+        self.stream.flush()
+
+
+def write_log(tee, out):
+    """<weights folder>/logs/<name>.log and <name>_curves.html (tools/training_curves.py)."""
+    import training_curves
+    logs = pathlib.Path(out).parent / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    stem = pathlib.Path(out).name.split(".")[0]
+    text = "".join(tee.parts)
+    (logs / f"{stem}.log").write_text(text)
+    training_curves.write_html(training_curves.parse_log(text), logs / f"{stem}_curves.html", stem)
+    tee.stream.write(f"wrote {logs / stem}.log and {stem}_curves.html\n")
+
+
 def main():
     args = parse_args()
+    tee = Tee(sys.stdout)
+    sys.stdout = tee
     build = pathlib.Path(args.build_dir).resolve()
     sys.path.insert(0, str(build / "python"))
     sys.path.insert(0, str(ROOT / "tests"))
@@ -650,6 +741,9 @@ def main():
     with OneDnnLinear(torch, F):
         record = train_both(np, torch, F, u, lfq, data, args, rng)
     print(f"total {time.time() - t_start:.0f} s; record {json.dumps(record)}", flush=True)
+    sys.stdout = tee.stream
+    sys.path.insert(0, str(ROOT / "tools"))
+    write_log(tee, args.out)
 
 
 def train_both(np, torch, F, u, lfq, data, args, rng):
@@ -665,12 +759,19 @@ def train_both(np, torch, F, u, lfq, data, args, rng):
 
     from model.reference import unihm as twin
     model = build_model(np, torch, twin, vae, data, args)
+    for split in (data.train, data.test):  # the denoiser's space (object_frame root: object - root)
+        split["traj"] = [np.ascontiguousarray(model.denoiser.to_internal(t)) for t in split["traj"]]
     traj = np.concatenate(data.train["traj"])
     mean, std = traj.mean(0).astype(np.float32), np.maximum(traj.std(0), 1e-2).astype(np.float32)
     model.denoiser.traj_mean.copy_(torch.from_numpy(mean))
     model.denoiser.traj_std.copy_(torch.from_numpy(std))
     fpt = vae.frames_per_token
-    train_seq = Sequences(np, data.train, train_tok, mean, std, data.fps, fpt)
+    dn = model.denoiser
+    if dn.trajectory != "absolute":
+        cm, cs = chunk_statistics(np, dn, data.train["traj"], [len(t) for t in train_tok], fpt)
+        dn.chunk_mean.copy_(torch.from_numpy(cm))
+        dn.chunk_std.copy_(torch.from_numpy(cs))
+    train_seq = Sequences(np, data.train, train_tok, mean, std, data.fps, fpt, dn)
     conditions = Conditions(np, torch, model, data) if args.task != "t2m" else None
     with ActiveHead(torch, model.backbone, train_tok) as head:
         seq_time = train_sequences(np, torch, F, model, train_seq, args, rng, head.remap, conditions)
@@ -680,9 +781,9 @@ def train_both(np, torch, F, u, lfq, data, args, rng):
     known[head.codes] = head.codes
     unseen = float(np.mean(~np.isin(np.concatenate(test_tok), head.codes.numpy())))
     sub = {k: (v[:512] if isinstance(v, list) else v) for k, v in data.train.items()}
-    tr = evaluate_sequences(np, torch, F, model, Sequences(np, sub, train_tok[:512], mean, std, data.fps, fpt),
+    tr = evaluate_sequences(np, torch, F, model, Sequences(np, sub, train_tok[:512], mean, std, data.fps, fpt, dn),
                             np.random.default_rng(1), known, conditions=conditions)
-    te = evaluate_sequences(np, torch, F, model, Sequences(np, data.test, test_tok, mean, std, data.fps, fpt),
+    te = evaluate_sequences(np, torch, F, model, Sequences(np, data.test, test_tok, mean, std, data.fps, fpt, dn),
                             np.random.default_rng(1), known, conditions=conditions)
     print(f"teacher forcing, train: token_ce {tr[0]:.3f} token_acc {tr[2]:.3f} x0_mse {tr[1]:.4f}; "
           f"test: token_ce {te[0]:.3f} (codes seen in training) token_acc {te[2]:.3f} x0_mse {te[1]:.4f}; "

@@ -188,12 +188,38 @@ class DenoiserBlock(nn.Module):
         return h + self.fc2(F.silu(self.fc1(self.ln(h) + c)))
 
 
+TRAJECTORIES = ("absolute", "chunk_relative")
+
+
 class Denoiser(nn.Module):
-    def __init__(self, cond_dim, dof=6, frames=8, width=512, blocks=5, time_dim=128):
+    """trajectory "absolute" (files before it was recorded): a motion chunk is normalised with
+    traj_mean / traj_std. "chunk_relative": on relative_dims a motion chunk is the offset of each frame
+    from the previous chunk's last frame (chunk 0: from waypoint 0), normalised per (frame, dof) with
+    chunk_mean / chunk_std; the other dims are absolute, with the same per-(frame, dof) statistics. So
+    a chunk starts where the last one ended, whatever the denoiser's error. Waypoints stay absolute."""
+
+    def __init__(self, cond_dim, dof=6, frames=8, width=512, blocks=5, time_dim=128, trajectory="absolute",
+                 relative_dims=(), token_condition=False, object_frame="world", previous_chunk=False):
         super().__init__()
+        # previous_chunk: in_proj also reads the previous motion chunk's denoised x0 (normalised; zeros
+        # for waypoints and chunk 0), so a chunk can continue the last one's velocity
+        self.previous_chunk = bool(previous_chunk)
+        # object_frame "root" (dof 12): the object's translation (dims 6-8) is stored relative to the
+        # root translation of the same frame, so its error does not drift apart from the body's
+        if object_frame not in ("world", "root") or (object_frame == "root" and dof != 12):
+            raise ValueError(f"denoiser.object_frame {object_frame!r}: 'world', or 'root' with dof 12")
+        self.object_frame = object_frame
+        # token_condition: a motion chunk's CME gets the embedding of the token chosen for its step
+        # added (E[token_k]), so the trajectory follows the body pose it goes with (files before it: off)
+        self.token_condition = bool(token_condition)
+        if trajectory not in TRAJECTORIES:
+            raise ValueError(f"denoiser.trajectory {trajectory!r}: expected one of {TRAJECTORIES}")
         self.cfg = dict(dof=dof, frames=frames, width=width, blocks=blocks, time_dim=time_dim)
+        self.trajectory, self.relative_dims = trajectory, tuple(sorted(int(d) for d in relative_dims))
+        if any(d < 0 or d >= dof for d in self.relative_dims):
+            raise ValueError(f"denoiser.relative_dims {self.relative_dims} outside [0, {dof})")
         chunk = frames * dof
-        self.in_proj = nn.Linear(chunk, width)
+        self.in_proj = nn.Linear(chunk * (2 if self.previous_chunk else 1), width)
         self.cond_proj = nn.Linear(cond_dim, width)
         self.time_fc1 = nn.Linear(time_dim, width)
         self.time_fc2 = nn.Linear(width, width)
@@ -202,16 +228,70 @@ class Denoiser(nn.Module):
         self.out_proj = nn.Linear(width, chunk)
         self.register_buffer("traj_mean", torch.zeros(dof))
         self.register_buffer("traj_std", torch.ones(dof))
+        if trajectory == "chunk_relative":
+            self.register_buffer("chunk_mean", torch.zeros(frames, dof))
+            self.register_buffer("chunk_std", torch.ones(frames, dof))
+        mask = torch.zeros(dof)
+        mask[list(self.relative_dims)] = 1
+        self.rel_mask = mask  # not a tensor of the file: metadata denoiser.relative_dims
 
     def config(self, prefix="denoiser."):
-        return {prefix + k: str(v) for k, v in self.cfg.items()}
+        meta = {prefix + k: str(v) for k, v in self.cfg.items()}
+        if self.trajectory != "absolute":  # absent in older files, which are absolute
+            meta[prefix + "trajectory"] = self.trajectory
+            meta[prefix + "relative_dims"] = ",".join(str(d) for d in self.relative_dims)
+        if self.token_condition:
+            meta[prefix + "token_condition"] = "1"
+        if self.object_frame != "world":
+            meta[prefix + "object_frame"] = self.object_frame
+        if self.previous_chunk:
+            meta[prefix + "previous_chunk"] = "1"
+        return meta
+
+    def input(self, x_t, prev=None):
+        """in_proj's input: x_t, and with previous_chunk the previous chunk (zeros when None)."""
+        if not self.previous_chunk:
+            return x_t
+        if prev is None:
+            prev = torch.zeros_like(x_t)
+        return torch.cat([x_t, prev.expand(x_t.shape[0], -1)], dim=-1)
+
+    def to_internal(self, traj):
+        """World trajectory (..., dof) -> the denoiser's space (object_frame root: object - root)."""
+        if self.object_frame == "world":
+            return traj
+        out = traj.clone() if torch.is_tensor(traj) else np.array(traj, np.float32)
+        out[..., 6:9] = traj[..., 6:9] - traj[..., 0:3]
+        return out
+
+    def to_world(self, traj):
+        """The inverse of to_internal."""
+        if self.object_frame == "world":
+            return traj
+        out = traj.clone() if torch.is_tensor(traj) else np.array(traj, np.float32)
+        out[..., 6:9] = traj[..., 6:9] + traj[..., 0:3]
+        return out
+
+    def chunk_to_world(self, out, anchor):
+        """A denoised motion chunk (frames, dof), normalised, -> world units; anchor (dof,): the world
+        trajectory at the previous chunk's last frame (chunk 0: waypoint 0)."""
+        if self.trajectory == "absolute":
+            return out * self.traj_std + self.traj_mean
+        return (self.rel_mask * anchor + out * self.chunk_std) + self.chunk_mean
+
+    def world_to_chunk(self, world, anchor):
+        """The inverse of chunk_to_world: the denoiser's training target for a world chunk."""
+        if self.trajectory == "absolute":
+            return (world - self.traj_mean) / self.traj_std
+        return (world - self.rel_mask * anchor - self.chunk_mean) / self.chunk_std
 
     def time_embedding(self, t):
         return self.time_fc2(F.silu(self.time_fc1(sinusoidal_embedding(t, self.cfg["time_dim"]))))
 
-    def forward(self, x_t, cme, t):
-        """x0 (B, frames*dof) from x_t (B or 1, frames*dof), cme (B, W), t scalar or (B,)."""
-        h = self.in_proj(x_t).expand(cme.shape[0], -1)
+    def forward(self, x_t, cme, t, prev=None):
+        """x0 (B, frames*dof) from x_t (B or 1, frames*dof), cme (B, W), t scalar or (B,); prev (B or 1,
+        frames*dof): the previous chunk (previous_chunk files; None: zeros)."""
+        h = self.in_proj(self.input(x_t, prev)).expand(cme.shape[0], -1)
         c = self.cond_proj(cme) + self.time_embedding(t)
         for block in self.blocks:
             h = block(h, c)
@@ -393,6 +473,10 @@ class UniHM(nn.Module):
             d = self.denoiser.cfg["dof"]
             self.denoiser.traj_mean.copy_(0.3 * torch.randn(d, generator=g))
             self.denoiser.traj_std.copy_(0.5 + torch.rand(d, generator=g))
+            if self.denoiser.trajectory != "absolute":
+                f = self.denoiser.cfg["frames"]
+                self.denoiser.chunk_mean.copy_(0.1 * torch.randn(f, d, generator=g))
+                self.denoiser.chunk_std.copy_(0.2 + torch.rand(f, d, generator=g))
 
     @classmethod
     def from_file(cls, path, bpe_path=None):
@@ -407,6 +491,12 @@ class UniHM(nn.Module):
         obj = _pointnet_from_tensors(tensors, meta) if present("object") else None
         b = {k: int(meta.get("backbone." + k, v)) for k, v in BACKBONE_PAPER.items()}
         d = {k: int(meta.get("denoiser." + k, v)) for k, v in DENOISER_PAPER.items()}
+        d["trajectory"] = meta.get("denoiser.trajectory", "absolute")
+        dims = meta.get("denoiser.relative_dims", "")
+        d["relative_dims"] = [int(x) for x in dims.split(",") if x.strip()]
+        d["token_condition"] = meta.get("denoiser.token_condition", "0") == "1"
+        d["object_frame"] = meta.get("denoiser.object_frame", "world")
+        d["previous_chunk"] = meta.get("denoiser.previous_chunk", "0") == "1"
         backbone = Backbone(vae.num_codes, d["dof"], _text_dim(text), _scene_dim(scene), _object_dim(obj),
                             frames=vae.frames_per_token, **b)
         denoiser = Denoiser(b["width"], **d)
@@ -537,14 +627,14 @@ class UniHM(nn.Module):
             state["cme"], state["logits"] = bb.cme_head(last), bb.token_head(last)
             tm["backbone"] += clock() - t
 
-        def denoise(position, cme):
+        def denoise(position, cme, prev=None):
             t = clock()
             key = stream_key(seed, sample_index, CHUNK_NOISE, position)
             x = torch.from_numpy(stream_gaussian(key, fpt * dof))[None]
             cond = dn.cond_proj(cme)
             sch = self.schedule
             for i, ts in enumerate(sch.timesteps):
-                h = dn.in_proj(x).expand(batch, -1)
+                h = dn.in_proj(dn.input(x, prev)).expand(batch, -1)
                 c = cond + dn.time_embedding(int(ts))
                 for block in dn.blocks:
                     h = block(h, c)
@@ -569,21 +659,33 @@ class UniHM(nn.Module):
             if waypoints is not None:
                 given = torch.as_tensor(np.asarray(waypoints, np.float32)[j])
                 out_way[j] = given.numpy()
-                wp = self.normalise(given)
+                internal = dn.to_internal(given)
+                wp = self.normalise(internal)
             else:
                 wp = denoise(j, state["cme"]).mean(dim=0)
-                out_way[j] = self.denormalise(wp).numpy()
+                internal = self.denormalise(wp)
+                out_way[j] = dn.to_world(internal).numpy()
+            if j == 0:
+                anchor = internal.clone()  # chunk 0's anchor, in the denoiser's space
             step(bb.codes, wp.expand(fpt, dof), state)
-        tokens, chunks = [], []
+        tokens, chunks, prev = [], [], None
+        relative = dn.trajectory != "absolute"
         for k in range(n_tok):
             tokens.append(self._choose(guide(state["logits"])[0], greedy, top_k, temperature, seed, sample_index, k))
-            chunks.append(denoise(n_way + k, state["cme"]))
+            cme = state["cme"] + bb.token_embedding.weight[tokens[-1]] if dn.token_condition else state["cme"]
+            chunk = denoise(n_way + k, cme, prev)
+            prev = chunk.reshape(1, -1)  # the next chunk's context: this chunk's normalised x0
+            if relative:  # world units, integrated from the previous chunk's last frame; fed back normalised
+                chunk = dn.chunk_to_world(chunk, anchor)
+                anchor = chunk[-1]
+            chunks.append(chunk)
             if k + 1 < n_tok:
-                step(tokens[-1], chunks[-1], state)
+                step(tokens[-1], self.normalise(chunk) if relative else chunk, state)
         t0 = clock()
         body = self.vae.decode(torch.tensor(tokens, dtype=torch.long))
         body = np.asarray(body.detach() if torch.is_tensor(body) else body, np.float32)[:frames]
-        traj = self.denormalise(torch.cat(chunks, dim=0))[:frames].numpy()
+        traj = torch.cat(chunks, dim=0) if relative else self.denormalise(torch.cat(chunks, dim=0))
+        traj = dn.to_world(traj[:frames]).numpy()
         tm["decoder"] += clock() - t0
         for key in list(tm):
             tm[key] *= 1000.0
