@@ -325,8 +325,8 @@ def test_cli_samples_the_conditioned_checkpoints(cli, tmp_path, hoi_bench, scene
 
 # ------------------------------------------------------------------ motion statistics of every checkpoint
 # scripts/motion_stats.py's statistics of a handful of sampled prompts per checkpoint against the same
-# prompts' ground truth. The bounds are the ones model/README.md states for the committed files (measured
-# there on the demo's sets); a checkpoint whose root steps or feet leave them fails here.
+# prompts' ground truth. The bounds below hold for the committed files with a margin (their measured values
+# are listed with them); a checkpoint whose root steps or feet leave them fails here.
 def _motion_stats():
     import importlib.util
     spec = importlib.util.spec_from_file_location("motion_stats", ROOT / "scripts" / "motion_stats.py")
@@ -354,8 +354,8 @@ def _check_motion_stats(ours, gt, bounds):
 
 
 
-# Bounds per committed checkpoint, measured on the prompts below (model/README.md "Motion statistics"
-# gives the values and the issue's targets): root step mean / p99 as relative distance to ground truth's,
+# Bounds per committed checkpoint, measured on the prompts of the tests below (README "The built-in UniHM
+# sampler" gives the demo's values): root step mean / p99 as relative distance to ground truth's,
 # the largest step across a chunk boundary in units of ground truth's step p99, the fraction of frames
 # with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured:
 #   t2m   (128 prompts): +1.3% / -3.7%, 2.02, 0.062, -0.297 m, 2.3x
