@@ -211,6 +211,7 @@ const char* kViewScript = R"JS(
     elevation = Math.max(-0.2, Math.min(1.4, elevation + (e.clientY - dragging[1]) * 0.01));
     dragging = [e.clientX, e.clientY];
   });
+  draw(0);  // the first frame at once, before the first animation callback
   requestAnimationFrame(tick);
 })();
 )JS";

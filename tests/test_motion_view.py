@@ -53,6 +53,15 @@ def canvas_region(png):
     return read_png(png)[..., :3].astype(np.int32)
 
 
+def stepped_clock(html, ms):
+    """The page with requestAnimationFrame replaced by a stub that runs its callbacks at 0, 125, ..., ms (exact in binary)."""
+    stub = "<script>var rafQueue = []; window.requestAnimationFrame = function (f) { rafQueue.push(f); };</script>\n"
+    steps = ("<script>for (var now = 0; now <= %d; now += 125) rafQueue.splice(0).forEach(function (f) { f(now); });"
+             "</script>\n" % ms)
+    assert html.count("<head>") == 1 and html.count("</body>") == 1
+    return html.replace("<head>", "<head>\n" + stub).replace("</body>", steps + "</body>")
+
+
 def test_view_is_self_contained_and_animates_in_chromium(cli, sets, tmp_path):
     d, test = sets
     out = tmp_path / "view.html"
@@ -70,22 +79,28 @@ def test_view_is_self_contained_and_animates_in_chromium(cli, sets, tmp_path):
     caption = str(test["texts"][3] if np.ndim(test["texts"][3]) == 0 else test["texts"][3][0]).split("#")[0]
     assert caption in dom.stdout and "gen.npz #3" in dom.stdout and "other.npz #0" in dom.stdout
     assert 'class="uv-time">frame ' in dom.stdout  # the script ran and wrote the clock
+    # The page's own clock is requestAnimationFrame; chromium's virtual time does not always advance it
+    # under load, so each screenshot page gets a stub that replays fixed timestamps: frame = floor(t * fps).
     shots = []
-    for budget in (200, 1700):
-        png = tmp_path / f"shot{budget}.png"
-        shot = chromium(tmp_path, out.as_uri(), f"--screenshot={png}", "--window-size=1500,900",
-                        f"--virtual-time-budget={budget}")
+    for ms in (0, 1500):  # 0 s -> frame 0; 1.5 s at 20 fps -> frame 30
+        page = tmp_path / f"view{ms}.html"
+        page.write_text(stepped_clock(html, ms))
+        png = tmp_path / f"shot{ms}.png"
+        shot = chromium(tmp_path, page.as_uri(), f"--screenshot={png}", "--window-size=1500,900",
+                        "--virtual-time-budget=300")
         assert png.exists(), shot.stderr[-3000:]
         for bad in ("Uncaught", "ERROR:CONSOLE"):
             assert bad not in shot.stderr, shot.stderr[-3000:]
         shots.append(canvas_region(png))
+        dom = chromium(tmp_path, page.as_uri(), "--dump-dom", "--virtual-time-budget=300")
+        assert f'class="uv-time">frame {ms * 20 // 1000} / ' in dom.stdout, dom.stdout[-2000:]  # the clock's frame
     a, b = shots
     blue = np.all(np.abs(a - [0x3b, 0x6f, 0xb6]) < 10, axis=-1).sum()
     assert blue > 100, blue  # the left limbs are drawn
     moved = np.any(a != b, axis=-1).sum()
     assert moved > 200, moved  # the figures moved between the two times
     if os.environ.get("UNIHM_UPDATE_DOCS"):  # README's screenshot is this run's
-        shutil.copy(tmp_path / "shot1700.png", ROOT / "docs" / "view.png")
+        shutil.copy(tmp_path / "shot1500.png", ROOT / "docs" / "view.png")
 
 
 def test_view_draws_objects_and_scenes(cli, sets, tmp_path):
