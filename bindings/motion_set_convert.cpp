@@ -80,9 +80,9 @@ NpyArray numpy_to_npy(const py::handle& value, const std::string& label, const s
     out.unicode_chars = static_cast<int>(arr.dtype().itemsize() / 4);
   }
   out.shape = std::move(shape);
-  std::size_t bytes = static_cast<std::size_t>(arr.nbytes());
-  out.data.resize(bytes);
-  if (bytes > 0) std::memcpy(out.data.data(), arr.data(), bytes);
+  const std::size_t bytes = static_cast<std::size_t>(arr.nbytes());
+  const auto* first = static_cast<const std::uint8_t*>(arr.data());
+  out.data.assign(first, first + bytes);  // no zero-fill before the copy (a set's joints are hundreds of MB)
   // A zero-width unicode array ('<U0', e.g. np.array([''] * 0)): store as '<U1' of NULs.
   if (out.dtype == DType::unicode && out.unicode_chars == 0) {
     out.unicode_chars = 1;

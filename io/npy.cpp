@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 #include "io/input_error.hpp"
 #include "io/input_limits.hpp"
@@ -246,6 +247,19 @@ std::int64_t checked_count(const std::vector<std::int64_t>& shape) {
 template <typename Out>
 std::vector<Out> convert_numeric(const NpyArray& a) {
   if (!a.is_numeric()) throw std::invalid_argument("numeric copy of a unicode array");
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  // The same dtype on a little-endian machine: one copy of the bytes, without zero-filling first (a
+  // motion set's joints are hundreds of MB; the fill and its page faults were a third of `score`).
+  if constexpr (std::is_same_v<Out, float> || std::is_same_v<Out, double> || std::is_same_v<Out, std::int64_t>) {
+    const bool same = (std::is_same_v<Out, float> && a.dtype == DType::float32) ||
+                      (std::is_same_v<Out, double> && a.dtype == DType::float64) ||
+                      (std::is_same_v<Out, std::int64_t> && a.dtype == DType::int64);
+    if (same) {
+      const auto* first = reinterpret_cast<const Out*>(a.data.data());  // new'd storage: aligned for Out
+      return std::vector<Out>(first, first + static_cast<std::size_t>(a.size()));
+    }
+  }
+#endif
   std::vector<Out> out(static_cast<std::size_t>(a.size()));
   const std::uint8_t* p = a.data.data();
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -277,9 +291,9 @@ NpyArray from_raw(DType dtype, std::vector<std::int64_t> shape, const T* values)
   NpyArray a;
   a.dtype = dtype;
   a.shape = std::move(shape);
-  std::size_t n = static_cast<std::size_t>(a.size());
-  a.data.resize(n * sizeof(T));
-  if (n > 0) std::memcpy(a.data.data(), values, n * sizeof(T));
+  const std::size_t n = static_cast<std::size_t>(a.size());
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(values);
+  a.data.assign(bytes, bytes + n * sizeof(T));  // no zero-fill before the copy
   return a;
 }
 
