@@ -5,6 +5,7 @@
 
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "io/input_error.hpp"
@@ -116,13 +117,37 @@ py::dict motion_set_to_dict(const MotionSet& set) {
   return motion_set_to_dict(MotionSet(set));
 }
 
+namespace {
+// Floating-point joints straight into float32 values: one copy (numpy_to_npy then the set's own
+// conversion would be two). Anything else takes the generic path and its errors.
+std::optional<Float32Joints> float32_joints(const py::handle& value) {
+  py::module_ np = py::module_::import("numpy");
+  py::array arr;
+  try {
+    arr = np.attr("asarray")(value);
+  } catch (py::error_already_set&) {
+    return std::nullopt;
+  }
+  if (arr.dtype().kind() != 'f' || arr.dtype().itemsize() > 8) return std::nullopt;
+  arr = np.attr("ascontiguousarray")(arr, py::arg("dtype") = "<f4");  // float64: numpy's rounding cast
+  Float32Joints out;
+  out.shape.assign(arr.shape(), arr.shape() + arr.ndim());
+  const auto* first = static_cast<const float*>(arr.data());
+  out.values.assign(first, first + arr.size());
+  return out;
+}
+}  // namespace
+
 MotionSet motion_set_from_dict(const py::dict& arrays, const std::string& label) {
   NpzArchive archive;
+  std::optional<Float32Joints> joints;
   for (auto item : arrays) {
     std::string key = py::str(item.first).cast<std::string>();
     if (item.second.is_none()) continue;
+    if (key == "joints" && (joints = float32_joints(item.second))) continue;
     archive.emplace(key, numpy_to_npy(item.second, label, key));
   }
+  if (joints) return motion_set_from_archive(archive, std::move(*joints), label);
   return motion_set_from_archive(archive, label);
 }
 

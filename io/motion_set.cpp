@@ -108,7 +108,7 @@ void check_extra(const std::string& key, const NpyArray& a, std::int64_t n, std:
   }
 }
 
-void check_keys(const NpzArchive& arrays, const std::string& label) {
+void check_keys(const NpzArchive& arrays, const std::string& label, bool joints_given) {
   std::string allowed = fmt::format("{}", fmt::join(motion_set_keys(), ", "));
   for (const auto& [key, array] : arrays) {
     bool known = false;
@@ -119,14 +119,15 @@ void check_keys(const NpzArchive& arrays, const std::string& label) {
   std::vector<std::string> present;
   for (const auto& [key, array] : arrays) present.push_back(key);
   for (const char* key : {"joints", "lengths", "fps"})
-    if (!arrays.count(key))
+    if (!arrays.count(key) && !(joints_given && std::string(key) == "joints"))
       throw InputError(
           label, key,
           fmt::format("missing required key (found keys: {})",
                       present.empty() ? "no arrays" : fmt::format("{}", fmt::join(present, ", "))));
 }
 
-void read_joints(const NpyArray& a, MotionSet& set, const std::string& label) {
+// The joints' dtype and shape checks; the set's N, T, J and skeleton from them.
+void read_joints_layout(const NpyArray& a, MotionSet& set, const std::string& label) {
   check_dtype(a.is_floating(), a, "float32 (or float64)", label, "joints");
   const bool joint_axis_ok = a.shape.size() == 4 && (a.shape[2] == kNumJoints || a.shape[2] == kKitJoints);
   if (!joint_axis_ok || a.shape[3] != 3)
@@ -142,6 +143,10 @@ void read_joints(const NpyArray& a, MotionSet& set, const std::string& label) {
   set.skeleton = set.num_joints == kKitJoints ? "kit" : "humanml3d";
   if (set.num_motions == 0) throw InputError(label, "joints", "no motions (N = 0)");
   if (set.max_frames == 0) throw InputError(label, "joints", "no frames (T = 0)");
+}
+
+void read_joints(const NpyArray& a, MotionSet& set, const std::string& label) {
+  read_joints_layout(a, set, label);
   set.joints = a.to_float32();
 }
 
@@ -321,10 +326,9 @@ void validate_motion_set(const MotionSet& set, const std::string& label) {
   }
 }
 
-MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& label) {
-  check_keys(arrays, label);
-  MotionSet set;
-  read_joints(arrays.at("joints"), set, label);
+namespace {
+// Everything but the joints, which `set` already holds.
+MotionSet finish_from_archive(const NpzArchive& arrays, MotionSet set, const std::string& label) {
   const std::int64_t n = set.num_motions, t = set.max_frames;
 
   const NpyArray& lengths = arrays.at("lengths");
@@ -344,6 +348,28 @@ MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& l
     if (find_extra(key) != nullptr) set.extras.emplace(key, a);
   validate_motion_set(set, label);
   return set;
+}
+}  // namespace
+
+MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& label) {
+  check_keys(arrays, label, false);
+  MotionSet set;
+  read_joints(arrays.at("joints"), set, label);
+  return finish_from_archive(arrays, std::move(set), label);
+}
+
+MotionSet motion_set_from_archive(const NpzArchive& arrays, Float32Joints joints, const std::string& label) {
+  if (arrays.count("joints")) throw std::logic_error("motion_set_from_archive: joints given twice");
+  check_keys(arrays, label, true);
+  MotionSet set;
+  NpyArray header;  // dtype and shape only, for the layout checks
+  header.dtype = DType::float32;
+  header.shape = joints.shape;
+  read_joints_layout(header, set, label);
+  if (joints.values.size() != static_cast<std::size_t>(header.size()))
+    throw InputError(label, "joints", "data size does not match its shape");
+  set.joints = std::move(joints.values);
+  return finish_from_archive(arrays, std::move(set), label);
 }
 
 NpzArchive motion_set_to_archive(const MotionSet& set) {

@@ -59,6 +59,14 @@ MotionSet load_motion_set(const std::string& path);
 // The schema check and conversion alone, for arrays that come from elsewhere (Python dicts):
 // `label` stands for the file name in errors.
 MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& label);
+// The joints, already float32 (N, T, J, 3) row-major, for the overload below.
+struct Float32Joints {
+  std::vector<std::int64_t> shape;
+  std::vector<float> values;
+};
+// The same, with the joints given apart from `arrays` (which then has no "joints") and moved into the
+// set: a Python array is copied once instead of twice (a set's joints are hundreds of MB).
+MotionSet motion_set_from_archive(const NpzArchive& arrays, Float32Joints joints, const std::string& label);
 // The arrays save_motion_set writes: joints <f4, lengths <i8, fps <f8 0-d, texts, group <i8, extras.
 NpzArchive motion_set_to_archive(const MotionSet& set);
 // Every key the schema knows, required ones first.

@@ -173,3 +173,29 @@ def test_save_invalid_writes_nothing(tmp_path):
         unihm_eval.save_motion_set(str(path), joints, lengths, texts=["only one"])
     assert not path.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_dict_joints_take_every_float_layout(tmp_path):
+    """A dict's floating joints go straight to float32 (one copy); the values are numpy's cast."""
+    joints, lengths = make_arrays(3)
+    variants = {"float64": joints, "float32": joints.astype(np.float32), "float16": joints.astype(np.float16),
+                "strided": np.asfortranarray(joints), "big-endian": joints.astype(">f4")}
+    for name, j in variants.items():
+        path = tmp_path / f"{name}.npz"
+        unihm_eval.save_motion_set(str(path), joints=j, lengths=lengths, fps=20.0)
+        got = unihm_eval.load_motion_set(str(path))["joints"]
+        np.testing.assert_array_equal(got, np.asarray(j).astype(np.float32), err_msg=name)
+
+
+def test_dict_joints_errors_are_the_files(tmp_path):
+    joints, lengths = make_arrays(4)
+    with pytest.raises(unihm_eval.InputError, match=r"key 'joints'.*float32 \(or float64\)"):
+        unihm_eval.save_motion_set(str(tmp_path / "i.npz"), joints=(joints * 10).astype(np.int32), lengths=lengths)
+    with pytest.raises(unihm_eval.InputError, match=r"key 'joints'.*got \(6, 40, 66\)"):
+        unihm_eval.save_motion_set(str(tmp_path / "s.npz"), joints=joints.reshape(N, T, 66), lengths=lengths)
+    joints[5, 5, 3, 0] = np.inf  # motion 5 has all 40 frames
+    with pytest.raises(unihm_eval.InputError, match=r"key 'joints', sample 5: non-finite value \(inf\) at frame 5"):
+        unihm_eval.save_motion_set(str(tmp_path / "f.npz"), joints=joints, lengths=lengths)
+    with pytest.raises(unihm_eval.InputError, match=r"key 'joints': missing required key"):
+        unihm_eval.score({"lengths": lengths, "fps": 20.0}, [], features="kinetic")
+    assert not list(tmp_path.iterdir())  # nothing written

@@ -77,6 +77,30 @@ TEST_CASE("protocol scores ground truth near zero and a shifted set worse", "[pr
   CHECK(again.rows[1].find("fid")->values == fid_fast->values);
 }
 
+TEST_CASE("weight-free features memoised across replications equal a fresh computation", "[protocol]") {
+  const MotionSet gt = random_walks(300, 150, 4);
+  const MotionSet gen = random_walks(300, 150, 5, 0.03f);
+  for (MotionFeatureKind kind : {MotionFeatureKind::kinetic, MotionFeatureKind::geometric}) {
+    WeightFreeExtractor memo(kind);
+    memo.fit(gt);
+    for (int rep = 0; rep < 4; ++rep) {  // crops repeat across replications: later ones come from the memo
+      const auto crops = draw_crops(gen.lengths, 4, 3, 11, rep, 1);
+      const RowMatrixF got = memo.embed_motions(gen, crops);
+      WeightFreeExtractor fresh(kind);
+      fresh.fit(gt);
+      const RowMatrixF want = fresh.embed_motions(gen, crops);
+      REQUIRE(got.rows() == 300);
+      CHECK((got.array() == want.array()).all());  // bit for bit
+    }
+    memo.clear_cache();
+    const auto crops = draw_crops(gen.lengths, 4, 3, 11, 0, 1);
+    const RowMatrixF after = memo.embed_motions(gen, crops);
+    WeightFreeExtractor fresh(kind);
+    fresh.fit(gt);
+    CHECK((after.array() == fresh.embed_motions(gen, crops).array()).all());
+  }
+}
+
 TEST_CASE("multimodality groups must be complete and large enough", "[protocol]") {
   const MotionSet gt = random_walks(200, 80, 4);
   MotionSet mm = random_walks(5 * 11, 80, 5);

@@ -29,15 +29,40 @@ RowMatrixF WeightFreeExtractor::raw_features(const MotionSet& set, const std::ve
                      fmt::format("has {} joints per frame ({}) but the ground truth has {}: score KIT-ML and "
                                  "HumanML3D sets separately",
                                  set.num_joints, set.skeleton, joints_));
-  const MotionFeatureJoints& skeleton = MotionFeatureJoints::for_count(joints_);
-  const std::int64_t n = static_cast<std::int64_t>(crops.size());
-  RowMatrixF out(n, embedding_dim());
-#pragma omp parallel for schedule(dynamic, 16)
-  for (std::int64_t i = 0; i < n; ++i) {
-    motion_features(kind_, set.frame(i, crops[i].start), static_cast<int>(crops[i].length), set.fps,
-                    out.row(i).data(), skeleton);
-  }
+  auto& memo = cache_[&set];
+  memo.resize(crops.size());
+  compute_missing(set, crops, memo);
+  RowMatrixF out(static_cast<Eigen::Index>(crops.size()), embedding_dim());
+  for (std::size_t i = 0; i < crops.size(); ++i)
+    for (const CachedCrop& c : memo[i])
+      if (c.start == crops[i].start && c.length == crops[i].length)
+        out.row(static_cast<Eigen::Index>(i)) = Eigen::Map<const Eigen::RowVectorXf>(c.values.data(), out.cols());
   return out;
+}
+
+void WeightFreeExtractor::compute_missing(const MotionSet& set, const std::vector<Crop>& crops,
+                                          std::vector<std::vector<CachedCrop>>& memo) const {
+  std::vector<std::int64_t> missing;
+  for (std::size_t i = 0; i < crops.size(); ++i) {
+    const auto& seen = memo[i];
+    if (std::none_of(seen.begin(), seen.end(), [&](const CachedCrop& c) {
+          return c.start == crops[i].start && c.length == crops[i].length;
+        }))
+      missing.push_back(static_cast<std::int64_t>(i));
+  }
+  const MotionFeatureJoints& skeleton = MotionFeatureJoints::for_count(joints_);
+  const int dim = embedding_dim();
+  std::vector<CachedCrop> fresh(missing.size());
+  const std::int64_t m = static_cast<std::int64_t>(missing.size());
+#pragma omp parallel for schedule(dynamic, 16)
+  for (std::int64_t k = 0; k < m; ++k) {
+    const Crop& c = crops[static_cast<std::size_t>(missing[k])];
+    CachedCrop& f = fresh[static_cast<std::size_t>(k)];
+    f = {c.start, c.length, std::vector<float>(static_cast<std::size_t>(dim))};
+    motion_features(kind_, set.frame(missing[k], c.start), static_cast<int>(c.length), set.fps, f.values.data(),
+                    skeleton);
+  }
+  for (std::int64_t k = 0; k < m; ++k) memo[static_cast<std::size_t>(missing[k])].push_back(std::move(fresh[k]));
 }
 
 void WeightFreeExtractor::fit(const MotionSet& ground_truth) {

@@ -2,6 +2,7 @@
 // The seam between the protocol and whatever turns motions (and captions) into embeddings: the
 // weight-free features today, the learned Guo et al. evaluator next. The protocol only sees this.
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,12 +51,23 @@ class WeightFreeExtractor : public FeatureExtractor {
   int min_frames() const override { return 3; }
   void fit(const MotionSet& ground_truth) override;
   RowMatrixF embed_motions(const MotionSet& set, const std::vector<Crop>& crops) const override;
+  void clear_cache() override { cache_.clear(); }
 
  private:
+  // A crop's raw features; each is a pure function of its frames, so the memo changes no bit.
+  struct CachedCrop {
+    std::int64_t start, length;
+    std::vector<float> values;
+  };
   RowMatrixF raw_features(const MotionSet& set, const std::vector<Crop>& crops) const;
+  void compute_missing(const MotionSet& set, const std::vector<Crop>& crops,
+                       std::vector<std::vector<CachedCrop>>& memo) const;
   MotionFeatureKind kind_;
   int joints_ = 22;  // the ground truth's skeleton (fit), 22 or KIT-ML's 21
   Eigen::RowVectorXf mean_, inv_std_;
+  // Per set (by address, for one run), per item: the crops computed so far (at most 12 per motion
+  // under the protocol's crop rule; 20 replications would otherwise compute each ~2 times).
+  mutable std::map<const MotionSet*, std::vector<std::vector<CachedCrop>>> cache_;
 };
 
 // "kinetic" | "geometric" | "embedded" (any letter case) (the synthetic benchmark's trained evaluator) | path of an
