@@ -35,7 +35,8 @@ constexpr int kFixedCols = 32;
 // out[i][j] = sum_l a[i][l] * bt[l][j] in float32, l ascending, each product rounded before the add
 // (the reference BLAS sgemm/sdot order). bt is b transposed (dim x nb, row-major), so the inner loop
 // runs over j and vectorises without reassociating any sum.
-UNIHM_NO_FP_CONTRACT void dot_block(const float* a, Eigen::Index na, const float* bt, Eigen::Index nb,
+// Rows of a are read in place (a[i] is row i).
+UNIHM_NO_FP_CONTRACT void dot_block(const float* const* a, Eigen::Index na, const float* bt, Eigen::Index nb,
                                     Eigen::Index dim, float* out) {
   UNIHM_NO_FP_CONTRACT_BODY
   Eigen::Index i = 0;
@@ -46,7 +47,7 @@ UNIHM_NO_FP_CONTRACT void dot_block(const float* a, Eigen::Index na, const float
       for (Eigen::Index l = 0; l < dim; ++l) {
         const float* __restrict brow = bt + l * kFixedCols;
         for (int t = 0; t < kRowTile; ++t) {
-          const float av = a[(i + t) * dim + l];
+          const float av = a[i + t][l];
           for (int j = 0; j < kFixedCols; ++j) {
             const float p = av * brow[j];
             acc[t][j] += p;
@@ -62,7 +63,7 @@ UNIHM_NO_FP_CONTRACT void dot_block(const float* a, Eigen::Index na, const float
     for (Eigen::Index l = 0; l < dim; ++l) {
       const float* brow = bt + l * nb;
       for (int t = 0; t < kRowTile; ++t) {
-        const float av = a[(i + t) * dim + l];
+        const float av = a[i + t][l];
         float* ot = o + t * nb;
         for (Eigen::Index j = 0; j < nb; ++j) {
           const float p = av * brow[j];
@@ -75,7 +76,7 @@ UNIHM_NO_FP_CONTRACT void dot_block(const float* a, Eigen::Index na, const float
     float* o = out + i * nb;
     std::fill(o, o + nb, 0.0f);
     for (Eigen::Index l = 0; l < dim; ++l) {
-      const float av = a[i * dim + l];
+      const float av = a[i][l];
       const float* brow = bt + l * nb;
       for (Eigen::Index j = 0; j < nb; ++j) {
         const float p = av * brow[j];
@@ -89,22 +90,21 @@ UNIHM_NO_FP_CONTRACT void dot_block(const float* a, Eigen::Index na, const float
 // Rows are given as pointers so that a shuffled batch need not be copied first.
 void distance_block(const float* const* arows, Eigen::Index na, const float* const* brows, Eigen::Index nb,
                     Eigen::Index dim, float* out, std::vector<float>& scratch) {
-  scratch.resize(static_cast<std::size_t>((na + nb) * dim + dim + na + nb));
-  float* a = scratch.data();
-  float* bt = a + na * dim;
+  scratch.resize(static_cast<std::size_t>(nb * dim + dim + na + nb));
+  float* bt = scratch.data();
   float* sq = bt + nb * dim;
   float* d2 = sq + dim;
   float* d3 = d2 + na;
-  for (Eigen::Index i = 0; i < na; ++i) {
-    std::copy(arows[i], arows[i] + dim, a + i * dim);
-    d2[i] = squared_norm_numpy(arows[i], dim, sq);
+  for (Eigen::Index i = 0; i < na; ++i) d2[i] = squared_norm_numpy(arows[i], dim, sq);
+  for (Eigen::Index j = 0; j < nb; ++j) d3[j] = squared_norm_numpy(brows[j], dim, sq);
+  // b transposed in strips of 16 columns: a strip's rows of bt stay in L1 while every b row fills them
+  constexpr Eigen::Index kStrip = 16;
+  for (Eigen::Index l0 = 0; l0 < dim; l0 += kStrip) {
+    const Eigen::Index l1 = std::min(dim, l0 + kStrip);
+    for (Eigen::Index j = 0; j < nb; ++j)
+      for (Eigen::Index l = l0; l < l1; ++l) bt[l * nb + j] = brows[j][l];
   }
-  for (Eigen::Index j = 0; j < nb; ++j) {
-    const float* row = brows[j];
-    for (Eigen::Index l = 0; l < dim; ++l) bt[l * nb + j] = row[l];
-    d3[j] = squared_norm_numpy(row, dim, sq);
-  }
-  dot_block(a, na, bt, nb, dim, out);
+  dot_block(arows, na, bt, nb, dim, out);
   for (Eigen::Index i = 0; i < na; ++i) {
     float* o = out + i * nb;
     for (Eigen::Index j = 0; j < nb; ++j) {
