@@ -28,7 +28,8 @@ namespace unihm::bindings {
 namespace {
 // A motion set given as a path (str or os.PathLike) or as a dict of arrays.
 MotionSet as_motion_set(const py::handle& value, const std::string& label) {
-  if (py::isinstance<py::dict>(value)) return motion_set_from_dict(value.cast<py::dict>(), label);
+  // borrowed: score's sets live within the call
+  if (py::isinstance<py::dict>(value)) return motion_set_from_dict(value.cast<py::dict>(), label, /*borrow=*/true);
   const std::string path = py::str(py::module_::import("os").attr("fspath")(value));
   py::gil_scoped_release release;
   return load_motion_set(path);
@@ -222,7 +223,8 @@ void bind_protocol(py::module_& m) {
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
 load_motion_set returns); multimodality is a list parallel to generated (None where absent) of sets
-with a 'group' key.
+with a 'group' key. A dict's float32 C-contiguous joints are read in place, not copied (other dtypes and
+layouts are converted once); the arrays are never written, conversions below work on a copy.
 Physical metrics, as the CLI: when a set names objects or scenes (and physical=True), contact,
 penetration, collision and foot sliding rows are added; meshes from `objects` (default objects/ beside a
 ground-truth path), grids from `scenes` (default scenes/); body_model, contact_threshold (m),

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdint>
 #include <cstring>
 #include <memory>
 #include <optional>
@@ -95,7 +96,7 @@ NpyArray numpy_to_npy(const py::handle& value, const std::string& label, const s
 py::dict motion_set_to_dict(MotionSet&& set) {
   const std::int64_t n = set.num_motions, t = set.max_frames;
   py::dict d;
-  d["joints"] = own(std::move(set.joints), {n, t, set.num_joints, 3});
+  d["joints"] = own(std::move(set.joints).to_vector(), {n, t, set.num_joints, 3});
   if (set.skeleton != "humanml3d") d["skeleton"] = py::str(set.skeleton);
   d["lengths"] = own(std::move(set.lengths), {n});
   d["fps"] = py::float_(set.fps);
@@ -120,7 +121,7 @@ py::dict motion_set_to_dict(const MotionSet& set) {
 namespace {
 // Floating-point joints straight into float32 values: one copy (numpy_to_npy then the set's own
 // conversion would be two). Anything else takes the generic path and its errors.
-std::optional<Float32Joints> float32_joints(const py::handle& value) {
+std::optional<Float32Joints> float32_joints(const py::handle& value, bool borrow) {
   py::module_ np = py::module_::import("numpy");
   py::array arr;
   try {
@@ -133,18 +134,30 @@ std::optional<Float32Joints> float32_joints(const py::handle& value) {
   Float32Joints out;
   out.shape.assign(arr.shape(), arr.shape() + arr.ndim());
   const auto* first = static_cast<const float*>(arr.data());
-  out.values.assign(first, first + arr.size());
+  const auto count = static_cast<std::size_t>(arr.size());
+  const bool aligned = reinterpret_cast<std::uintptr_t>(first) % alignof(float) == 0;
+  if (borrow && aligned) {
+    // The set keeps a reference to the array; the last copy of the view drops it, under the GIL.
+    PyObject* owner = arr.release().ptr();
+    std::shared_ptr<const void> keep(owner, [](const void* o) {
+      py::gil_scoped_acquire gil;
+      Py_DECREF(static_cast<PyObject*>(const_cast<void*>(o)));
+    });
+    out.values = JointBuffer::borrow(first, count, std::move(keep));
+    return out;
+  }
+  out.values.assign(first, first + count);
   return out;
 }
 }  // namespace
 
-MotionSet motion_set_from_dict(const py::dict& arrays, const std::string& label) {
+MotionSet motion_set_from_dict(const py::dict& arrays, const std::string& label, bool borrow) {
   NpzArchive archive;
   std::optional<Float32Joints> joints;
   for (auto item : arrays) {
     std::string key = py::str(item.first).cast<std::string>();
     if (item.second.is_none()) continue;
-    if (key == "joints" && (joints = float32_joints(item.second))) continue;
+    if (key == "joints" && (joints = float32_joints(item.second, borrow))) continue;
     archive.emplace(key, numpy_to_npy(item.second, label, key));
   }
   if (joints) return motion_set_from_archive(archive, std::move(*joints), label);

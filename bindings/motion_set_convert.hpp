@@ -20,7 +20,9 @@ pybind11::dict motion_set_to_dict(unihm::MotionSet&& set);
 // Converts each value with numpy.asarray (lists, scalars and arrays of any byte order or strides
 // are fine; None values are skipped) and validates exactly as load_motion_set does. Errors are
 // unihm::InputError naming `label` (a file name or e.g. "<python>"), the key and the sample.
-unihm::MotionSet motion_set_from_dict(const pybind11::dict& arrays, const std::string& label);
+// borrow: a float32 C-contiguous `joints` array is viewed, not copied (the set holds a reference to
+// it). Only for sets that live within one call (score): a view sees later writes to the array.
+unihm::MotionSet motion_set_from_dict(const pybind11::dict& arrays, const std::string& label, bool borrow = false);
 
 // One numpy array <-> NpyArray (C order, little-endian copy). `label`/`key` name errors.
 pybind11::array npy_to_numpy(unihm::NpyArray&& array);

@@ -284,15 +284,17 @@ MotionSet MotionSet::subset(const std::vector<std::int64_t>& indices) const {
   out.texts_flat = texts_flat;
   out.source = source;
   const std::size_t frame_values = static_cast<std::size_t>(max_frames) * num_joints * 3;
+  std::vector<float> values;
+  values.reserve(indices.size() * frame_values);
   for (auto i : indices) {
     if (i < 0 || i >= num_motions)
       throw std::out_of_range(fmt::format("MotionSet::subset: index {} outside [0, {})", i, num_motions));
-    out.joints.insert(out.joints.end(), joints.begin() + i * frame_values,
-                      joints.begin() + (i + 1) * frame_values);
+    values.insert(values.end(), joints.begin() + i * frame_values, joints.begin() + (i + 1) * frame_values);
     out.lengths.push_back(lengths[i]);
     if (!texts.empty()) out.texts.push_back(texts[i]);
     if (!group.empty()) out.group.push_back(group[i]);
   }
+  out.joints = std::move(values);
   for (const auto& [key, a] : extras) {
     NpyArray sliced = a;
     sliced.shape[0] = out.num_motions;

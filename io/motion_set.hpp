@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "io/joint_buffer.hpp"
 #include "io/npz.hpp"
 
 namespace unihm {
@@ -25,7 +26,7 @@ struct MotionSet {
   double fps = 20.0;                  // stored as a float64 scalar, as np.savez(fps=20.0) writes it
   int num_joints = kNumJoints;        // J: 22 (humanml3d) or 21 (kit)
   std::string skeleton = "humanml3d";  // see skeleton_joint_count
-  std::vector<float> joints;          // (N, T, J, 3) global positions, y-up (humanml3d: metres)
+  JointBuffer joints;                 // (N, T, J, 3) global positions, y-up (humanml3d: metres)
   std::vector<std::int64_t> lengths;  // (N,), 1 <= lengths[i] <= T
   // (N, K) captions, K >= 0 per set (K = 0: no texts). texts[i][k].
   std::vector<std::vector<std::string>> texts;
@@ -62,10 +63,10 @@ MotionSet motion_set_from_archive(const NpzArchive& arrays, const std::string& l
 // The joints, already float32 (N, T, J, 3) row-major, for the overload below.
 struct Float32Joints {
   std::vector<std::int64_t> shape;
-  std::vector<float> values;
+  JointBuffer values;  // owned, or a view of a caller's array (unihm_eval.score)
 };
 // The same, with the joints given apart from `arrays` (which then has no "joints") and moved into the
-// set: a Python array is copied once instead of twice (a set's joints are hundreds of MB).
+// set: a Python array is copied once instead of twice, or not at all when borrowed.
 MotionSet motion_set_from_archive(const NpzArchive& arrays, Float32Joints joints, const std::string& label);
 // The arrays save_motion_set writes: joints <f4, lengths <i8, fps <f8 0-d, texts, group <i8, extras.
 NpzArchive motion_set_to_archive(const MotionSet& set);

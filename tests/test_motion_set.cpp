@@ -269,7 +269,7 @@ TEST_CASE("saving an invalid motion set writes nothing", "[motion_set]") {
   m.fps = 0;
   check_rejected(m, "fps", -1);
   m = valid_set();
-  m.joints.pop_back();
+  m.joints.resize(m.joints.size() - 1);
   check_rejected(m, "joints", -1);
   m = valid_set();
   m.texts[4].pop_back();
@@ -282,7 +282,7 @@ TEST_CASE("saving an invalid motion set writes nothing", "[motion_set]") {
   check_rejected(m, "joint", -1);
   m = valid_set();
   m.num_motions = 0;
-  m.joints.clear();
+  m.joints.assign(0, 0.0f);
   m.lengths.clear();
   m.texts.clear();
   m.group.clear();

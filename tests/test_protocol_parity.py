@@ -143,3 +143,25 @@ def test_replay_reproduces_reference_draws(sets, tmp_path):
             # Same tolerances as the streamed comparison above (embeddings agree with torch to ~1e-6).
             np.testing.assert_allclose(rows[label][name]["values"], values, rtol=1e-5,
                                        atol=1e-4 if name == "fid" else 1e-6, err_msg=f"{label} {name}")
+
+
+def test_score_views_dict_joints_and_never_writes_them(sets, tmp_path):
+    """score() reads a dict's float32 joints in place (no copy): the numbers equal those of the same
+    sets read from files, and conversions that rewrite joints (units, up axis) leave the caller's
+    arrays as they were."""
+    test, noisy, _ = sets
+    unihm_eval.save_motion_set(str(tmp_path / "gt.npz"), **test)
+    unihm_eval.save_motion_set(str(tmp_path / "gen.npz"), **noisy)
+    for kw in ({}, {"units": "cm", "up": "z", "plausibility_check": False}):
+        before = test["joints"].copy(), noisy["joints"].copy()
+        from_dicts = unihm_eval.score(test, [noisy], features="kinetic", replications=2, seed=3, **kw)
+        from_files = unihm_eval.score(tmp_path / "gt.npz", [tmp_path / "gen.npz"], features="kinetic",
+                                      replications=2, seed=3, **kw)
+        assert np.array_equal(test["joints"], before[0]) and np.array_equal(noisy["joints"], before[1]), kw
+        for a, b in zip(from_dicts["rows"], from_files["rows"]):
+            for name in a["metrics"]:
+                assert a["metrics"][name]["values"] == b["metrics"][name]["values"], (kw, name)  # bit for bit
+    converted = unihm_eval.score(test, [noisy], features="kinetic", replications=2, seed=3, units="cm", up="z",
+                                 plausibility_check=False)
+    plain = unihm_eval.score(test, [noisy], features="kinetic", replications=2, seed=3)
+    assert converted["rows"][1]["metrics"]["fid"]["values"] != plain["rows"][1]["metrics"]["fid"]["values"]
