@@ -10,6 +10,9 @@
 #include "metrics/retrieval.hpp"
 
 #include <omp.h>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -86,6 +89,41 @@ UNIHM_NO_FP_CONTRACT void dot_block(const float* const* a, Eigen::Index na, cons
   }
 }
 
+#if defined(__AVX__)
+// bt[(l0 + k) * ld + j0 + r] = rows[j0 + r][l0 + k] for r, k < 8: one 8 x 8 tile through registers.
+inline void transpose_tile8(const float* const* rows, Eigen::Index j0, Eigen::Index l0, float* bt, Eigen::Index ld) {
+  __m256 r[8], t[8];
+  for (int k = 0; k < 8; ++k) r[k] = _mm256_loadu_ps(rows[j0 + k] + l0);
+  for (int k = 0; k < 8; k += 2) {
+    t[k] = _mm256_unpacklo_ps(r[k], r[k + 1]);
+    t[k + 1] = _mm256_unpackhi_ps(r[k], r[k + 1]);
+  }
+  for (int h = 0; h < 8; h += 4) {
+    r[h] = _mm256_shuffle_ps(t[h], t[h + 2], _MM_SHUFFLE(1, 0, 1, 0));
+    r[h + 1] = _mm256_shuffle_ps(t[h], t[h + 2], _MM_SHUFFLE(3, 2, 3, 2));
+    r[h + 2] = _mm256_shuffle_ps(t[h + 1], t[h + 3], _MM_SHUFFLE(1, 0, 1, 0));
+    r[h + 3] = _mm256_shuffle_ps(t[h + 1], t[h + 3], _MM_SHUFFLE(3, 2, 3, 2));
+  }
+  for (int k = 0; k < 4; ++k) {
+    _mm256_storeu_ps(bt + (l0 + k) * ld + j0, _mm256_permute2f128_ps(r[k], r[k + 4], 0x20));
+    _mm256_storeu_ps(bt + (l0 + k + 4) * ld + j0, _mm256_permute2f128_ps(r[k], r[k + 4], 0x31));
+  }
+}
+#endif
+
+// bt (dim x nb, row-major) = the rows b[0..nb) side by side; data movement only, no arithmetic.
+void transpose_rows(const float* const* brows, Eigen::Index nb, Eigen::Index dim, float* bt) {
+  Eigen::Index j_done = 0, l_done = 0;
+#if defined(__AVX__)
+  j_done = nb - nb % 8;
+  l_done = dim - dim % 8;
+  for (Eigen::Index j0 = 0; j0 < j_done; j0 += 8)
+    for (Eigen::Index l0 = 0; l0 < l_done; l0 += 8) transpose_tile8(brows, j0, l0, bt, nb);
+#endif
+  for (Eigen::Index j = 0; j < nb; ++j)  // what the tiles left: the last rows, the last columns
+    for (Eigen::Index l = j < j_done ? l_done : 0; l < dim; ++l) bt[l * nb + j] = brows[j][l];
+}
+
 // Distance matrix of rows a[0..na) and b[0..nb), as the reference's euclidean_distance_matrix.
 // Rows are given as pointers so that a shuffled batch need not be copied first.
 void distance_block(const float* const* arows, Eigen::Index na, const float* const* brows, Eigen::Index nb,
@@ -97,13 +135,7 @@ void distance_block(const float* const* arows, Eigen::Index na, const float* con
   float* d3 = d2 + na;
   for (Eigen::Index i = 0; i < na; ++i) d2[i] = squared_norm_numpy(arows[i], dim, sq);
   for (Eigen::Index j = 0; j < nb; ++j) d3[j] = squared_norm_numpy(brows[j], dim, sq);
-  // b transposed in strips of 16 columns: a strip's rows of bt stay in L1 while every b row fills them
-  constexpr Eigen::Index kStrip = 16;
-  for (Eigen::Index l0 = 0; l0 < dim; l0 += kStrip) {
-    const Eigen::Index l1 = std::min(dim, l0 + kStrip);
-    for (Eigen::Index j = 0; j < nb; ++j)
-      for (Eigen::Index l = l0; l < l1; ++l) bt[l * nb + j] = brows[j][l];
-  }
+  transpose_rows(brows, nb, dim, bt);
   dot_block(arows, na, bt, nb, dim, out);
   for (Eigen::Index i = 0; i < na; ++i) {
     float* o = out + i * nb;
