@@ -85,7 +85,8 @@ def main(argv=None):
     if args.json:
         print(json.dumps(out, indent=1))
         return 0
-    keys = ["step_mean", "step_p99", "boundary_mean", "boundary_p99", "boundary_max", "foot_min", "foot_sliding"]
+    keys = ["step_mean", "step_p99", "boundary_mean", "boundary_p99", "boundary_max", "foot_min", "foot_below_1cm",
+            "foot_sliding"]
     print(f"{'set':40s} " + " ".join(f"{k:>13s}" for k in keys))
     ref = out[args.ground_truth]
     for path, st in out.items():

@@ -87,13 +87,13 @@ def main():
     fpt = model.backbone.frames
     for name, split in (("train", data.train), ("test", data.test)):
         tokens, decoded = tr.vae_roundtrip(np, torch, model.vae, split["pose"])
-        mm = tr.joint_error_mm(np, u, data, split, decoded)
+        mm, below = tr.joint_error_mm(np, u, data, split, decoded)
         seqs = tr.Sequences(np, split, tokens, dn.traj_mean.numpy(), dn.traj_std.numpy(), data.fps, fpt, dn)
         known = torch.arange(model.backbone.codes)
         ce, mse, acc = tr.evaluate_sequences(np, torch, torch.nn.functional, model, seqs, np.random.default_rng(1),
                                              known)
         errs, jumps, steps = ddim_errors(np, torch, model, seqs, split, range(split["n"]), tokens)
-        print(f"{name}: VAE joint error {mm:.1f} mm, {len(np.unique(np.concatenate(tokens)))} codes; "
+        print(f"{name}: VAE joint error {mm:.1f} mm, a foot below -1 cm in {100 * below:.1f}% of frames, {len(np.unique(np.concatenate(tokens)))} codes; "
               f"teacher-forced token accuracy {acc:.3f} (ce {ce:.3f}); x0 mse {mse:.4f} (normalised)")
         print(f"  DDIM x0 root error (m) at steps {list(model.schedule.timesteps[[0, 4, 9, 14, 19]])}: "
               + " ".join(f"{e:.4f}" for e in errs[[0, 4, 9, 14, 19]]))

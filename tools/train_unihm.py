@@ -18,12 +18,14 @@ is used for training and for every normalisation statistic; the test split (disj
 only used at the end, for the record (VAE joint error, token accuracy).
 
 Times on the shared 2-core development machine (--threads 1; two threads ran several times slower there),
-each with another training beside it: t2m 1603 s (VAE 638 s + phase 2 929 s, 16384 motions), hoi 622 s
-(110 + 484), scene 464 s (107 + 328). Two phases (docs/protocol.md 6,
+each with other work beside it: t2m 4032 s (VAE 1527 s + phase 2 2452 s, 24576 motions), hoi 675 s
+(143 + 507), scene 464 s (107 + 328). Two phases (docs/protocol.md 6,
 unihm_spec.md):
   1. LFQ-VAE on body_pose (T, 63): L2 reconstruction (radians) + LFQ commitment + entropy terms, on
      random crops whose length (a multiple of 8 frames) varies per batch, so the attention layer sees
-     short and full-length token sequences.
+     short and full-length token sequences; plus (--fk-weight, --floor-weight) the joints' position
+     error through the skeleton's forward kinematics on the true root, and the depth of reconstructed
+     joints below the motion's own lowest joint (a loss in radians does not weigh the legs' chain).
   2. VAE frozen: the tokens of every training motion; then the builtin text encoder, the backbone and the
      denoiser by teacher forcing over [text] [waypoint steps] [motion steps]: next-token cross-entropy and
      x0 MSE of every noised trajectory chunk (one random timestep per chunk, q(x_t | x0) from the DDIM
@@ -60,9 +62,10 @@ TASK_DEFAULTS = {
     # those tokens (train / test token accuracy 0.93 / 0.25) and the chunks' x0 error from pure noise
     # stayed at ~0.2 m, so the sampled root jumped ~0.3 m where chunks meet: a heavier x0 term and
     # noisy trajectory inputs (the backbone sees its own imperfect chunks when sampling)
+    # (the FK and floor terms of the VAE did not help here: validation FID 1.63 vs 1.40, R@3 0.120 vs 0.117)
     "scene": {"out": str(ROOT / "model/weights/unihm_synthetic_scene.safetensors"), "train_motions": 1200,
               "test_motions": 128, "vae_epochs": 12, "epochs": 24, "entropy_weight": 0.15, "x0_weight": 6.0,
-              "input_noise": 0.05, "guidance": 2.5},
+              "input_noise": 0.05, "guidance": 2.5, "fk_weight": 0.0, "floor_weight": 0.0},
 }
 # Arguments the t2m checkpoint predates: kept out of its provenance so its file stays bit for bit.
 CONDITION_ARGS = ("task", "object_points", "object_dim", "scene_width", "scene_layers", "scene_latent")
@@ -73,7 +76,7 @@ def parse_args(argv=None):
     p.add_argument("--task", choices=sorted(TASK_DEFAULTS), default="t2m")
     p.add_argument("--build-dir", default="build")
     p.add_argument("--out", default=None, help="default: the task's file in model/weights/")
-    p.add_argument("--train-motions", type=int, default=16384,
+    p.add_argument("--train-motions", type=int, default=24576,
                    help="the generator has no limit; 16384 halved the t2m FID of 8192 (model/README.md)")
     p.add_argument("--test-motions", type=int, default=256, help="held out, for the record only")
     p.add_argument("--benchmark-seed", type=int, default=2024, help="the demo's generator seed")
@@ -93,6 +96,10 @@ def parse_args(argv=None):
     p.add_argument("--vae-lr", type=float, default=2e-3)
     p.add_argument("--commit-weight", type=float, default=0.25)
     p.add_argument("--entropy-weight", type=float, default=0.1)
+    p.add_argument("--fk-weight", type=float, default=30.0,
+                   help="VAE: weight of the joints' position error (m^2) by forward kinematics on the true root")
+    p.add_argument("--floor-weight", type=float, default=1000.0,
+                   help="VAE: weight of the squared depth (m) of reconstructed joints below the ground truth's floor")
     p.add_argument("--entropy-temperature", type=float, default=1.0,
                    help="of the LFQ code distribution; soft enough that the codebook term has gradients")
     # phase 2: text encoder, backbone, denoiser
@@ -104,7 +111,7 @@ def parse_args(argv=None):
     p.add_argument("--ffn", type=int, default=512)
     p.add_argument("--denoiser-blocks", type=int, default=3)
     p.add_argument("--denoiser-width", type=int, default=128)
-    p.add_argument("--epochs", type=int, default=7)
+    p.add_argument("--epochs", type=int, default=10)
     p.add_argument("--batch-size", type=int, default=32)
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--noise-draws", type=int, default=4, help="noised copies of every chunk per step")
@@ -262,7 +269,48 @@ def edge_pad(np, x, frames):
 
 # ------------------------------------------------------------------------------------------- phase 1
 
-def train_vae(np, torch, lfq, data, args, rng):
+SMPL_PARENTS = (-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19)
+
+
+def rotation_matrices(torch, v):
+    """(..., 3) rotation vectors -> (..., 3, 3) (Rodrigues; the 1e-12 keeps the zero vector's gradient finite)."""
+    a = torch.sqrt((v * v).sum(-1, keepdim=True) + 1e-12)
+    k = v / a
+    K = torch.zeros(v.shape[:-1] + (3, 3), dtype=v.dtype)
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -k[..., 2], k[..., 1], -k[..., 0]
+    K = K - K.transpose(-1, -2)
+    s, c = torch.sin(a)[..., None], torch.cos(a)[..., None]
+    return torch.eye(3, dtype=v.dtype) + s * K + (1 - c) * (K @ K)
+
+
+def smpl_joints_torch(torch, root_orient, body_pose, trans, rest):
+    """The 22 joints (B, L, 22, 3) of the synthetic SMPL skeleton: root_orient (B, L, 3), body_pose
+    (B, L, 63) rotation vectors, trans (B, L, 3), rest (B, 22, 3); the same FK as
+    unihm_eval.smpl_joints_from_axis_angle (checked by --fk-weight's start-up test)."""
+    B, L = body_pose.shape[:2]
+    R = rotation_matrices(torch, torch.cat([root_orient[:, :, None], body_pose.reshape(B, L, 21, 3)], 2))
+    glob, pos = [R[:, :, 0]], [trans + rest[:, None, 0]]
+    for j in range(1, 22):
+        q = SMPL_PARENTS[j]
+        bone = (rest[:, j] - rest[:, q])[:, None, :, None]  # (B, 1, 3, 1)
+        pos.append(pos[q] + (glob[q] @ bone)[..., 0])
+        glob.append(glob[q] @ R[:, :, j])
+    return torch.stack(pos, 2)
+
+
+def check_fk(np, torch, u, data):
+    """smpl_joints_torch against the C++ FK on a training motion (mm agreement), before any training."""
+    tr, bp = data.train["traj"][0], data.train["pose"][0]
+    rest = np.asarray(u.synthetic_rest_joints(float(data.train["scale"][0])), np.float32)
+    ref = u.smpl_joints_from_axis_angle(np.ascontiguousarray(tr[:, 3:6]), bp, np.ascontiguousarray(tr[:, :3]), rest)
+    got = smpl_joints_torch(torch, torch.from_numpy(tr[None, :, 3:6]), torch.from_numpy(bp[None]),
+                            torch.from_numpy(tr[None, :, :3]), torch.from_numpy(rest[None]))[0].numpy()
+    err = float(np.abs(got - ref).max())
+    if err > 1e-4:
+        raise SystemExit(f"train_unihm: the torch FK differs from smpl_joints_from_axis_angle by {err:.2e} m")
+
+
+def train_vae(np, torch, lfq, data, args, rng, u=None):
     mult = tuple(int(m) for m in args.vae_multipliers.split(","))
     vae = lfq.LfqVae(input_dim=63, width=args.vae_width, multipliers=mult, res_blocks=args.vae_res_blocks,
                      attention_heads=args.vae_heads, code_dim=args.code_dim)
@@ -276,19 +324,26 @@ def train_vae(np, torch, lfq, data, args, rng):
     steps_per_epoch = max(1, n * 80 // args.vae_batch_frames)  # ~ one 80-frame crop per motion and epoch
     total = steps_per_epoch * args.vae_epochs
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.vae_lr, total_steps=total, pct_start=0.1)
+    use_fk = args.fk_weight > 0 or args.floor_weight > 0
+    if use_fk:
+        check_fk(np, torch, u, data)
+        rests = [np.asarray(u.synthetic_rest_joints(float(s)), np.float32) for s in data.train["scale"]]
+        floors = [float(j[..., 1].min()) for j in data.train["joints"]]  # each motion's lowest joint height
     t0 = time.time()
     for epoch in range(args.vae_epochs):
-        sums = np.zeros(5)
+        sums = np.zeros(7)
         used = set()
         for _ in range(steps_per_epoch):
             L = int(rng.choice(crop_lengths))
             idx = rng.choice(n, size=max(16, args.vae_batch_frames // L), replace=False)  # >= 16: oneDNN
             x = np.zeros((len(idx), L, 63), np.float32)
             mask = np.zeros((len(idx), L, 1), np.float32)
+            root = np.zeros((len(idx), L, 6), np.float32)
             for b, i in enumerate(idx):
                 p = data.train["pose"][i]
                 a = int(rng.integers(0, max(len(p) - L, 0) + 1))
                 x[b] = edge_pad(np, p[a:a + L], L)
+                root[b] = edge_pad(np, data.train["traj"][i][a:a + L, :6], L)
                 mask[b, :min(L, len(p) - a)] = 1
             x, mask = torch.from_numpy(x), torch.from_numpy(mask)
             rec, z, q, ind = vae(x)
@@ -296,16 +351,28 @@ def train_vae(np, torch, lfq, data, args, rng):
             commit = lfq.commitment_loss(z)
             ent, h_sample, h_book = lfq.entropy_loss(z, temperature=args.entropy_temperature)
             loss = rec_loss + args.commit_weight * commit + args.entropy_weight * ent
+            fk_loss = floor_loss = torch.zeros(())
+            if use_fk:  # joint positions of the reconstruction and of the input, both on the true root
+                root_t = torch.from_numpy(root)
+                rest = torch.from_numpy(np.stack([rests[i] for i in idx]))
+                floor = torch.from_numpy(np.array([floors[i] for i in idx], np.float32))[:, None, None]
+                got = smpl_joints_torch(torch, root_t[..., 3:], rec, root_t[..., :3], rest)
+                want = smpl_joints_torch(torch, root_t[..., 3:], x, root_t[..., :3], rest)
+                fk_loss = (((got - want) ** 2).sum(-1) * mask).sum() / (mask.sum() * 22)
+                floor_loss = ((torch.relu(floor - got[..., 1]) ** 2) * mask).sum() / (mask.sum() * 22)
+                loss = loss + args.fk_weight * fk_loss + args.floor_weight * floor_loss
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(vae.parameters(), 1.0)
             opt.step()
             sched.step()
-            sums += [loss.item(), rec_loss.item(), commit.item(), h_sample.item(), h_book.item()]
+            sums += [loss.item(), rec_loss.item(), commit.item(), h_sample.item(), h_book.item(), fk_loss.item(),
+                     floor_loss.item()]
             used.update(ind.flatten().tolist())
         m = sums / steps_per_epoch
         print(f"vae epoch {epoch + 1}/{args.vae_epochs} loss {m[0]:.4f} rec_rmse {math.sqrt(m[1]):.4f} rad "
               f"commit {m[2]:.4f} H_sample {m[3]:.3f} H_codebook {m[4]:.2f} nats codes_used {len(used)} "
+              + (f"fk_rmse {1000 * math.sqrt(m[5]):.1f} mm floor_rms {1000 * math.sqrt(m[6]):.2f} mm " if use_fk else "") +
               f"({time.time() - t0:.0f} s)", flush=True)
     vae.eval()
     for prm in vae.parameters():
@@ -335,14 +402,15 @@ def vae_roundtrip(np, torch, vae, poses):
 def joint_error_mm(np, u, data, split, decoded):
     """Mean per-joint position error (mm) of decoded body poses with the true root, each motion on its
     own rest skeleton (so only the VAE's error is measured)."""
-    errs = []
+    errs, below = [], []
     for i, bp in enumerate(decoded):
         rest = np.asarray(u.synthetic_rest_joints(float(split["scale"][i])), np.float32)
         tr = split["traj"][i]
         j = u.smpl_joints_from_axis_angle(np.ascontiguousarray(tr[:, 3:6]), np.ascontiguousarray(bp, np.float32),
                                           np.ascontiguousarray(tr[:, :3]), rest)
         errs.append(np.linalg.norm(j - split["joints"][i], axis=-1).mean())
-    return 1000.0 * float(np.mean(errs))
+        below.append(j[:, (7, 8, 10, 11), 1].min(axis=1) < -0.01)
+    return 1000.0 * float(np.mean(errs)), float(np.concatenate(below).mean())
 
 
 # ------------------------------------------------------------------------------------------- phase 2
@@ -748,13 +816,14 @@ def main():
 
 def train_both(np, torch, F, u, lfq, data, args, rng):
     """Phase 1, tokens, phase 2, the record and the export."""
-    vae, vae_time = train_vae(np, torch, lfq, data, args, rng)
+    vae, vae_time = train_vae(np, torch, lfq, data, args, rng, u)
     t0 = time.time()
     train_tok, _ = vae_roundtrip(np, torch, vae, data.train["pose"])
     test_tok, test_dec = vae_roundtrip(np, torch, vae, data.test["pose"])
-    vae_mm = joint_error_mm(np, u, data, data.test, test_dec)
+    vae_mm, vae_below = joint_error_mm(np, u, data, data.test, test_dec)
     used = len(np.unique(np.concatenate(train_tok)))
-    print(f"VAE held-out joint error {vae_mm:.1f} mm (test split, true root); {used} distinct codes in the "
+    print(f"VAE held-out joint error {vae_mm:.1f} mm (test split, true root), a foot below -1 cm in "
+          f"{100 * vae_below:.1f}% of frames; {used} distinct codes in the "
           f"training tokens; tokens in {time.time() - t0:.0f} s", flush=True)
 
     from model.reference import unihm as twin
@@ -788,7 +857,8 @@ def train_both(np, torch, F, u, lfq, data, args, rng):
     print(f"teacher forcing, train: token_ce {tr[0]:.3f} token_acc {tr[2]:.3f} x0_mse {tr[1]:.4f}; "
           f"test: token_ce {te[0]:.3f} (codes seen in training) token_acc {te[2]:.3f} x0_mse {te[1]:.4f}; "
           f"{100 * unseen:.1f}% of test tokens are codes absent from the training tokens", flush=True)
-    record = {"vae_joint_error_mm": round(vae_mm, 2), "codes_used": used, "test_tokens_unseen": round(unseen, 4),
+    record = {"vae_joint_error_mm": round(vae_mm, 2), "vae_foot_below_1cm": round(vae_below, 4), "codes_used": used,
+              "test_tokens_unseen": round(unseen, 4),
               "train_token_acc": round(float(tr[2]), 4), "test_token_acc": round(float(te[2]), 4),
               "test_token_ce": round(float(te[0]), 4), "test_x0_mse": round(float(te[1]), 5),
               "vae_seconds": round(vae_time), "seq_seconds": round(seq_time)}
