@@ -357,14 +357,16 @@ def _check_motion_stats(ours, gt, bounds):
 # Bounds per committed checkpoint, measured on the prompts of the tests below (README "The built-in UniHM
 # sampler" gives the demo's values): root step mean / p99 as relative distance to ground truth's,
 # the largest step across a chunk boundary in units of ground truth's step p99, the fraction of frames
-# with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured:
-#   t2m   (128 prompts): +1.3% / -3.7%, 2.02, 0.062, -0.297 m, 2.3x
-#   hoi   (40):          -3.9% / -14.6%, 1.04, 0.142, -0.122 m, 7.3x
+# with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured
+# (t2m and hoi: the files with the VAE's forward-kinematics terms, 2026-12-20):
+#   t2m   (128 prompts): -10.7% / -10.5%, 1.72, 0.013, -0.264 m, 1.47x
+#   hoi   (40):          +2.3% / -12.1%, 1.10, 0.022, -0.045 m, 10.4x
 #   scene (40):          +0.6% / +3.4%, 1.59, 0.056, -0.079 m, 5.4x
-# The feet are the VAE's (model/README.md finding 5), so their bounds are far from the targets.
+# t2m's boundary and foot-sliding bounds are the issue's targets (2x); the feet below the floor now
+# come from the sampled root height (model/README.md finding 5), so those bounds stay loose.
 BOUNDS = {
-    "t2m": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.5, foot_below_1cm=0.10, foot_min=-0.40, foot_sliding=3.5),
-    "hoi": dict(step_mean=0.2, step_p99=0.25, boundary_max=2.0, foot_below_1cm=0.20, foot_min=-0.20, foot_sliding=12),
+    "t2m": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.05, foot_min=-0.35, foot_sliding=2.0),
+    "hoi": dict(step_mean=0.2, step_p99=0.25, boundary_max=2.0, foot_below_1cm=0.10, foot_min=-0.10, foot_sliding=12),
     "scene": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.10, foot_min=-0.15, foot_sliding=9),
 }
 
