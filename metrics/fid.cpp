@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "metrics/numpy_float32.hpp"
+#include "metrics/symmetric_eigenvalues.hpp"
 
 namespace unihm {
 namespace {
@@ -35,18 +36,28 @@ using MatD = Eigen::MatrixXd;
 
 constexpr Eigen::Index kBlock = 64;  // fixed column blocks: results do not depend on thread count
 
-// np.mean(act, axis=0) on a C-order float32 array: per column, acc = 0; acc += row[r] in row order,
-// in float32; then acc / float(N).
-UNIHM_NO_FP_CONTRACT void column_mean_f32(const float* data, Eigen::Index rows, Eigen::Index cols,
-                                          float* out) {
+// Columns [c0, c1) of np.mean(act, axis=0) on a C-order float32 array (per column: acc = 0;
+// acc += row[r] in row order, in float32; then acc / float(N)) and of the float64 mean np.cov takes
+// (the same order, in float64). Columns are independent, so any split among threads gives the same bits.
+UNIHM_NO_FP_CONTRACT void column_means(const float* data, Eigen::Index rows, Eigen::Index cols,
+                                       Eigen::Index c0, Eigen::Index c1, float* mean32,
+                                       double* mean64) {
   UNIHM_NO_FP_CONTRACT_BODY
-  std::fill(out, out + cols, 0.0f);
+  std::fill(mean32 + c0, mean32 + c1, 0.0f);
+  std::fill(mean64 + c0, mean64 + c1, 0.0);
   for (Eigen::Index r = 0; r < rows; ++r) {
     const float* row = data + r * cols;
-    for (Eigen::Index c = 0; c < cols; ++c) out[c] += row[c];
+    for (Eigen::Index c = c0; c < c1; ++c) {
+      mean32[c] += row[c];
+      mean64[c] += static_cast<double>(row[c]);
+    }
   }
-  const float n = static_cast<float>(rows);
-  for (Eigen::Index c = 0; c < cols; ++c) out[c] /= n;
+  const float n32 = static_cast<float>(rows);
+  const double n64 = static_cast<double>(rows);
+  for (Eigen::Index c = c0; c < c1; ++c) {
+    mean32[c] /= n32;
+    mean64[c] /= n64;
+  }
 }
 
 // Sequential float32 dot product with each product rounded before the add, as the reference BLAS
@@ -61,7 +72,8 @@ UNIHM_NO_FP_CONTRACT float dot_f32_sequential(const float* a, const float* b, Ei
   return acc;
 }
 
-bool all_finite(const float* p, Eigen::Index n) {
+template <typename T>
+bool all_finite(const T* p, Eigen::Index n) {
   for (Eigen::Index i = 0; i < n; ++i)
     if (!std::isfinite(p[i])) return false;
   return true;
@@ -74,16 +86,22 @@ bool all_finite(const MatD& m) {
   return true;
 }
 
-// C = A * B with B split into fixed column blocks computed by OpenMP threads. Each block is a
-// single-threaded Eigen product over the same shapes whatever the thread count: bitwise stable.
-void blocked_product(const MatD& a, const MatD& b, MatD& c) {
-  c.resize(a.rows(), b.cols());
-  const Eigen::Index nblocks = (b.cols() + kBlock - 1) / kBlock;
-#pragma omp parallel for schedule(dynamic, 1)
-  for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
-    const Eigen::Index c0 = blk * kBlock;
-    const Eigen::Index w = std::min(kBlock, b.cols() - c0);
-    c.middleCols(c0, w).noalias() = a * b.middleCols(c0, w);
+// out = 0.5 (a + a^T), by 64 x 64 tiles so the transposed reads stay in cache. With out == a and
+// only a's upper triangle meaningful, pass upper_only: the upper triangle is mirrored.
+void symmetric_part(const MatD& a, MatD& out, bool upper_only = false) {
+  const Eigen::Index n = a.rows();
+  if (&out != &a) out.resize(n, n);
+  for (Eigen::Index j0 = 0; j0 < n; j0 += kBlock) {
+    for (Eigen::Index i0 = j0; i0 < n; i0 += kBlock) {
+      const Eigen::Index j1 = std::min(n, j0 + kBlock), i1 = std::min(n, i0 + kBlock);
+      for (Eigen::Index j = j0; j < j1; ++j) {
+        for (Eigen::Index i = std::max(i0, j); i < i1; ++i) {
+          const double v = upper_only ? a(j, i) : 0.5 * (a(i, j) + a(j, i));
+          out(i, j) = v;
+          out(j, i) = v;
+        }
+      }
+    }
   }
 }
 
@@ -96,6 +114,27 @@ void blocked_transpose_product(const MatD& a, const MatD& b, MatD& c) {
     const Eigen::Index c0 = blk * kBlock;
     const Eigen::Index w = std::min(kBlock, b.cols() - c0);
     c.middleCols(c0, w).noalias() = a.transpose() * b.middleCols(c0, w);
+  }
+}
+
+// The lower triangle (diagonal blocks whole) of M = L^T S L for lower-triangular L, in two products
+// that skip L's zero blocks: T = S L by column blocks (T[:, J] = S[:, j0:] L[j0:, J]), then
+// M[I, :I] = L[i0:, I]^T T[i0:, :I] by block rows. Fixed blocks, so bitwise stable across threads.
+void lower_congruence(const MatD& l, const MatD& s, MatD& m) {
+  const Eigen::Index n = l.rows();
+  const Eigen::Index nblocks = (n + kBlock - 1) / kBlock;
+  MatD t(n, n);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
+    const Eigen::Index j0 = blk * kBlock, w = std::min(kBlock, n - j0);
+    t.middleCols(j0, w).noalias() = s.rightCols(n - j0) * l.block(j0, j0, n - j0, w);
+  }
+  m.resize(n, n);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
+    const Eigen::Index i0 = blk * kBlock, w = std::min(kBlock, n - i0);
+    m.block(i0, 0, w, i0 + w).noalias() =
+        l.block(i0, i0, n - i0, w).transpose() * t.block(i0, 0, n - i0, i0 + w);
   }
 }
 
@@ -179,21 +218,17 @@ TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
       use_cholesky = std::isfinite(w(i, i)) && w(i, i) * w(i, i) > floor;
   }
   if (!use_cholesky) return nuclear_norm_route(s1, s2);
-  MatD t;
-  blocked_product(s2, w, t);  // S2 W
   MatD m;
-  blocked_transpose_product(w, t, m);  // W^T S2 W
-  m = 0.5 * (m + m.transpose()).eval();
-  if (!all_finite(m)) {
-    out.finite = false;
-    return out;
+  lower_congruence(w, s2, m);  // the lower triangle of W^T S2 W
+  for (Eigen::Index j = 0; j < n; ++j) {
+    if (!all_finite(m.col(j).tail(n - j).data(), n - j)) {
+      out.finite = false;
+      return out;
+    }
   }
-  Eigen::SelfAdjointEigenSolver<MatD> es2(m, Eigen::EigenvaluesOnly);
-  if (es2.info() != Eigen::Success) {
-    out.finite = false;
-    return out;
-  }
-  const Eigen::VectorXd& l2 = es2.eigenvalues();
+  Eigen::VectorXd l2;
+  // The QL iteration not converging within 30 n sweeps has not been seen; the slower route stays.
+  if (!symmetric_eigenvalues(m, l2)) return nuclear_norm_route(s1, s2);
   const double max2 = max_abs(l2);
   double trace = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -227,50 +262,42 @@ GaussianStats gaussian_stats(const ConstRowsF& activations) {
     contiguous = activations;
     data = contiguous.data();
   }
-  if (!all_finite(data, n * d))
-    throw std::invalid_argument("gaussian_stats: activations contain NaN or inf");
 
   GaussianStats stats;
   stats.mu.resize(d);
-  column_mean_f32(data, n, d, stats.mu.data());
-
-  // np.cov: float64 copy, column means (rows summed in order, divided by N), centred, X^T X, then
-  // multiplied by 1 / (N - 1).
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(d);
-  for (Eigen::Index r = 0; r < n; ++r) {
-    const float* row = data + r * d;
-    for (Eigen::Index c = 0; c < d; ++c) mean[c] += static_cast<double>(row[c]);
-  }
-  for (Eigen::Index c = 0; c < d; ++c) mean[c] /= static_cast<double>(n);
+  // np.cov: float64 copy, column means, centred, X^T X, then multiplied by 1 / (N - 1). Each column
+  // block gets its means and its centred float64 copy from one thread.
+  Eigen::VectorXd mean(d);
   MatD xc(n, d);  // column-major: column blocks are contiguous for the block products
   const Eigen::Index nblocks = (d + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static)
   for (Eigen::Index blk = 0; blk < nblocks; ++blk) {
     const Eigen::Index c0 = blk * kBlock;
     const Eigen::Index c1 = std::min(d, c0 + kBlock);
+    column_means(data, n, d, c0, c1, stats.mu.data(), mean.data());
     for (Eigen::Index r = 0; r < n; ++r) {
       const float* row = data + r * d;
       for (Eigen::Index c = c0; c < c1; ++c) xc(r, c) = static_cast<double>(row[c]) - mean[c];
     }
   }
+  // A float32 sum in float64 cannot overflow, so a mean is finite exactly when its column is.
+  if (!all_finite(mean.data(), d))
+    throw std::invalid_argument("gaussian_stats: activations contain NaN or inf");
 
-  // Upper-triangle block pairs (bi <= bj), each one single-threaded product; mirrored afterwards.
-  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
-  for (Eigen::Index bj = 0; bj < nblocks; ++bj)
-    for (Eigen::Index bi = 0; bi <= bj; ++bi) pairs.emplace_back(bi, bj);
+  // The upper triangle by block rows: block row bi is one single-threaded product of its 64 columns
+  // with all columns from its diagonal block on (fixed shapes: the bits do not depend on the thread
+  // count), mirrored into the lower triangle afterwards.
   MatD& sigma = stats.sigma;
   sigma.resize(d, d);
   const double scale = 1.0 / static_cast<double>(n - 1);
-  const auto npairs = static_cast<Eigen::Index>(pairs.size());
 #pragma omp parallel for schedule(dynamic, 1)
-  for (Eigen::Index p = 0; p < npairs; ++p) {
-    const Eigen::Index i0 = pairs[p].first * kBlock, j0 = pairs[p].second * kBlock;
-    const Eigen::Index wi = std::min(kBlock, d - i0), wj = std::min(kBlock, d - j0);
-    MatD block = xc.middleCols(i0, wi).transpose() * xc.middleCols(j0, wj);
-    block *= scale;
-    sigma.block(i0, j0, wi, wj) = block;
-    if (i0 != j0) sigma.block(j0, i0, wj, wi) = block.transpose();
+  for (Eigen::Index bi = 0; bi < nblocks; ++bi) {
+    const Eigen::Index i0 = bi * kBlock, wi = std::min(kBlock, d - i0);
+    auto rows = sigma.block(i0, i0, wi, d - i0);
+    rows.noalias() = xc.middleCols(i0, wi).transpose() * xc.rightCols(d - i0);
+    rows *= scale;
   }
+  symmetric_part(sigma, sigma, /*upper_only=*/true);
   return stats;
 }
 
@@ -305,8 +332,9 @@ double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma
   }
 
   // Only the symmetric part of each covariance is used (np.cov output is symmetric up to round-off).
-  MatD s1 = 0.5 * (sigma1 + sigma1.transpose());
-  MatD s2 = 0.5 * (sigma2 + sigma2.transpose());
+  MatD s1, s2;
+  symmetric_part(sigma1, s1);
+  symmetric_part(sigma2, s2);
   TraceSqrtResult tr = trace_sqrt_product(s1, s2);
   std::ostringstream warning;
   if (!tr.finite) {

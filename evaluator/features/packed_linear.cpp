@@ -85,10 +85,14 @@ PackedMatrix pack_weights(const RowMatrixF& w) {
 void packed_product(const float* x, Eigen::Index rows, Eigen::Index ldx, const PackedMatrix& w, Eigen::Index p0,
                     Eigen::Index p1, const float* bias, bool leaky, float slope, float* y, Eigen::Index ldy) {
   if (rows <= 0) return;
-  std::vector<float> acc(static_cast<std::size_t>(rows * P));
+  // Per-thread scratch that only grows: a fresh (rows x 64) buffer per call would be new pages,
+  // and a page fault costs microseconds on a virtual machine.
+  thread_local std::vector<float> acc;
+  const auto acc_size = static_cast<std::size_t>(rows * P);
+  if (acc.size() < acc_size) acc.resize(acc_size);
   for (Eigen::Index p = p0; p < p1; ++p) {
     const float* panel = w.panel(p);
-    std::fill(acc.begin(), acc.end(), 0.0f);
+    std::fill(acc.begin(), acc.begin() + static_cast<std::ptrdiff_t>(acc_size), 0.0f);
     for (Eigen::Index k0 = 0; k0 < w.in; k0 += kDepth) {
       const Eigen::Index k1 = std::min(w.in, k0 + kDepth);
       for (Eigen::Index r0 = 0; r0 < rows; r0 += kRows) {

@@ -30,24 +30,42 @@ using BiGRU = T2MEvaluator::BiGRU;
 using Head = T2MEvaluator::Head;
 
 inline float leaky(float x) { return x > 0.0f ? x : kLeak * x; }
-inline float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
+
+// One GRU update of bw hidden units (PyTorch's gate order r, z, n): ir/iz/in the input projections
+// (with b_ih), hh the (r, z, n) x bw hidden projection without b_hh, bh its bias; h' = (1 - z) n + z h.
+// Eigen's vectorised logistic and tanh (rational approximations, a few ulp) instead of libm's
+// scalar calls, which took most of the step's elementwise time. `scratch` holds 2 bw floats.
+void gru_gates(const float* ir, const float* iz, const float* in, const float* hh, const float* bh,
+               Eigen::Index bw, const float* h, float* h_next, Eigen::ArrayXf& scratch) {
+  using Arr = Eigen::Map<const Eigen::ArrayXf>;
+  auto r = scratch.head(bw), z = scratch.segment(bw, bw);
+  r = (Arr(ir, bw) + (Arr(hh, bw) + Arr(bh, bw))).logistic();
+  z = (Arr(iz, bw) + (Arr(hh + bw, bw) + Arr(bh + bw, bw))).logistic();
+  Eigen::Map<Eigen::ArrayXf>(h_next, bw) =
+      (1.0f - z) * (Arr(in, bw) + r * (Arr(hh + 2 * bw, bw) + Arr(bh + 2 * bw, bw))).tanh() + z * Arr(h, bw);
+}
 
 constexpr Eigen::Index kRowChunk = 192;  // rows per parallel product task
+constexpr std::int64_t kFrontChunk = 32;  // motions per pass of the convolutional front end
 
-// Y = X W^T + b (optionally LeakyReLU): tasks of (panel, row chunk) in parallel; each output's bits
-// depend on its own row only (packed_linear.hpp).
-RowMatrixF apply(const Linear& l, const RowMatrixF& x, bool leaky_relu = false) {
-  const Eigen::Index rows = x.rows(), out = l.out();
-  RowMatrixF y(rows, out);
-  if (rows == 0) return y;
+// Y = X W^T + b (optionally LeakyReLU) into y (row stride ldy): tasks of (panel, row chunk) in
+// parallel; each output's bits depend on its own row only (packed_linear.hpp).
+void apply_into(const Linear& l, const float* x, Eigen::Index rows, Eigen::Index ldx, float* y,
+                Eigen::Index ldy, bool leaky_relu = false) {
+  if (rows == 0) return;
   const Eigen::Index panels = l.packed.panels(), chunks = (rows + kRowChunk - 1) / kRowChunk;
 #pragma omp parallel for schedule(dynamic, 1)
   for (Eigen::Index task = 0; task < panels * chunks; ++task) {
     const Eigen::Index p = task % panels, r0 = (task / panels) * kRowChunk;
     const Eigen::Index n = std::min(kRowChunk, rows - r0);
-    packed_product(x.row(r0).data(), n, x.cols(), l.packed, p, p + 1, l.bias.data(), leaky_relu, kLeak,
-                   y.row(r0).data(), out);
+    packed_product(x + r0 * ldx, n, ldx, l.packed, p, p + 1, l.bias.data(), leaky_relu, kLeak,
+                   y + r0 * ldy, ldy);
   }
+}
+
+RowMatrixF apply(const Linear& l, const RowMatrixF& x, bool leaky_relu = false) {
+  RowMatrixF y(x.rows(), l.out());
+  apply_into(l, x.data(), x.rows(), x.cols(), y.data(), y.cols(), leaky_relu);
   return y;
 }
 
@@ -60,7 +78,6 @@ RowMatrixF bigru_final(const BiGRU& g, const RowMatrixF& x, const std::vector<st
   const std::int64_t n = static_cast<std::int64_t>(steps.size());
   RowMatrixF out(n, 2 * h);
   if (n == 0) return out;
-  const RowMatrixF gi = apply(g.input, x);  // (rows, 6H): input projections of both directions
 
   // Longest first (stable, so ties keep input order): the sequences running at step r are the
   // first active[r] of this order.
@@ -83,13 +100,35 @@ RowMatrixF bigru_final(const BiGRU& g, const RowMatrixF& x, const std::vector<st
   }
   const int blocks = static_cast<int>(g.hh_block[0].size());
   const int tasks = 2 * blocks;
+  // This step's inputs of the running sequences (row q: sequence order[q]) for each direction, and
+  // their projections [forward 3H | reverse 3H]: computed step by step, so the buffers are (n, .)
+  // instead of (all steps, .) (hundreds of MB of fresh pages for a large batch).
+  const Eigen::Index in_dim = x.cols(), ipanels = g.ih_packed[0].panels();
+  RowMatrixF xin[2] = {RowMatrixF(n, in_dim), RowMatrixF(n, in_dim)};
+  RowMatrixF gi(n, 6 * h);
 
   int cur = 0;
 #pragma omp parallel firstprivate(cur)
   {
-    RowMatrixF gh;
+    // Sized once for the first (largest) step: resizing as k shrinks would reallocate every step.
+    RowMatrixF gh(n, 3 * std::min<Eigen::Index>(kHiddenBlock, h));
+    Eigen::ArrayXf gates(2 * std::min<Eigen::Index>(kHiddenBlock, h));
     for (std::int64_t r = 0; r < max_steps; ++r) {
       const Eigen::Index k = active[r];
+      const Eigen::Index chunks = (k + kRowChunk - 1) / kRowChunk;
+#pragma omp for schedule(static)
+      for (Eigen::Index q = 0; q < k; ++q) {
+        const std::int64_t i = order[q];
+        xin[0].row(q) = x.row(offsets[i] + r);
+        xin[1].row(q) = x.row(offsets[i] + steps[i] - 1 - r);
+      }
+#pragma omp for schedule(dynamic, 1)
+      for (Eigen::Index task = 0; task < 2 * ipanels * chunks; ++task) {
+        const int d = static_cast<int>(task / (ipanels * chunks));
+        const Eigen::Index p = task % ipanels, r0 = ((task / ipanels) % chunks) * kRowChunk;
+        packed_product(xin[d].row(r0).data(), std::min(kRowChunk, k - r0), in_dim, g.ih_packed[d], p, p + 1,
+                       g.input.bias.data() + d * 3 * h, false, 0.0f, gi.row(r0).data() + d * 3 * h, 6 * h);
+      }
 #pragma omp for schedule(static)
       for (int task = 0; task < tasks; ++task) {
         const int d = task / blocks, b = task % blocks;
@@ -97,22 +136,14 @@ RowMatrixF bigru_final(const BiGRU& g, const RowMatrixF& x, const std::vector<st
         const Eigen::Index bw = std::min<Eigen::Index>(kHiddenBlock, h - j0);
         const RowMatrixF& hcur = state[d][cur];
         RowMatrixF& hnext = state[d][1 - cur];
-        gh.resize(k, 3 * bw);
         const PackedMatrix& w = g.hh_packed[d][b];
         packed_product(hcur.data(), k, h, w, 0, w.panels(), nullptr, false, 0.0f, gh.data(), 3 * bw);
         const Eigen::RowVectorXf& bh = g.hh_bias_block[d][b];
         const Eigen::Index base = static_cast<Eigen::Index>(d) * 3 * h;
         for (Eigen::Index q = 0; q < k; ++q) {
-          const std::int64_t i = order[q];
-          const std::int64_t step = d == 0 ? r : steps[i] - 1 - r;
-          const float* in = gi.row(offsets[i] + step).data() + base;
-          for (Eigen::Index jj = 0; jj < bw; ++jj) {
-            const Eigen::Index j = j0 + jj;
-            const float rg = sigmoid(in[j] + (gh(q, jj) + bh[jj]));
-            const float zg = sigmoid(in[h + j] + (gh(q, bw + jj) + bh[bw + jj]));
-            const float ng = std::tanh(in[2 * h + j] + rg * (gh(q, 2 * bw + jj) + bh[2 * bw + jj]));
-            hnext(q, j) = (1.0f - zg) * ng + zg * hcur(q, j);
-          }
+          const float* in = gi.row(q).data() + base + j0;  // this block's r, z, n input projections
+          const float* hh = gh.data() + q * 3 * bw;          // row q of this block's (k, 3 bw) product
+          gru_gates(in, in + h, in + 2 * h, hh, bh.data(), bw, &hcur(q, j0), &hnext(q, j0), gates);
         }
         for (Eigen::Index q = k; q < n; ++q)  // finished sequences keep their final state
           for (Eigen::Index jj = 0; jj < bw; ++jj) hnext(q, j0 + jj) = hcur(q, j0 + jj);
@@ -292,6 +323,7 @@ void T2MEvaluator::pack_kernels() {
     l->packed = pack_weights(l->weight);
   for (BiGRU* g : {&motion_gru_, &text_gru_})
     for (int d = 0; d < 2; ++d) {
+      g->ih_packed[d] = pack_weights(g->input.weight.middleRows(d * 3 * g->hidden, 3 * g->hidden));
       g->hh_packed[d].clear();
       for (const RowMatrixF& blk : g->hh_block[d]) g->hh_packed[d].push_back(pack_weights(blk));
     }
@@ -322,36 +354,52 @@ RowMatrixF T2MEvaluator::motion_embeddings(const float* features, std::int64_t n
   RowMatrixF out(n, embedding_dim_);
   if (n == 0) return out;
 
-  // Conv 1 im2col: row j of motion i = padded frames 2j-1 .. 2j+2, frames outside [0, L) zero
-  // (the reference's zero padding in normalised space and the conv's own padding coincide).
-  RowMatrixF cols1 = RowMatrixF::Zero(off1[n], 4 * din);
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const float* motion = features + i * t * fd;
-    for (std::int64_t j = 0; j < rows1[i]; ++j)
-      for (int k = 0; k < 4; ++k) {
-        const std::int64_t frame = 2 * j - 1 + k;
-        if (frame < 0 || frame >= lengths[i]) continue;
-        std::copy(motion + frame * fd, motion + frame * fd + din, &cols1(off1[i] + j, k * din));
-      }
+  // The convolutional front end runs chunk by chunk of motions into the GRU inputs, so its
+  // buffers (sized for the largest chunk, reused) stay a few MB instead of GB for a large batch;
+  // every product is row by row, so the chunking changes no bit.
+  const std::int64_t c1 = conv1_.out(), c2 = conv2_.out(), cm = movement_out_.out();
+  std::int64_t max_r1 = 0, max_r2 = 0;
+  for (std::int64_t i0 = 0; i0 < n; i0 += kFrontChunk) {
+    const std::int64_t i1 = std::min(n, i0 + kFrontChunk);
+    max_r1 = std::max(max_r1, off1[i1] - off1[i0]);
+    max_r2 = std::max(max_r2, off2[i1] - off2[i0]);
   }
-  const RowMatrixF a1 = apply(conv1_, cols1, true);
-
-  // Conv 2 im2col: row m = conv 1 outputs 2m-1 .. 2m+2; outside [0, P1) the conv's zero padding
-  // (index -1, and P1 when the motion fills the padded batch).
-  const std::int64_t c1 = conv1_.out();
-  RowMatrixF cols2 = RowMatrixF::Zero(off2[n], 4 * c1);
+  RowMatrixF cols1(max_r1, 4 * din), a1(max_r1, c1), cols2(max_r2, 4 * c1), a2(max_r2, c2),
+      movements(max_r2, cm);
+  RowMatrixF gru_in(off2[n], motion_input_.out());
+  for (std::int64_t i0 = 0; i0 < n; i0 += kFrontChunk) {
+    const std::int64_t i1 = std::min(n, i0 + kFrontChunk);
+    const std::int64_t r1 = off1[i1] - off1[i0], r2 = off2[i1] - off2[i0];
+    // Conv 1 im2col: row j of motion i = padded frames 2j-1 .. 2j+2, frames outside [0, L) zero
+    // (the reference's zero padding in normalised space and the conv's own padding coincide).
+    cols1.topRows(r1).setZero();
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i)
-    for (std::int64_t m = 0; m < steps[i]; ++m)
-      for (int k = 0; k < 4; ++k) {
-        const std::int64_t j = 2 * m - 1 + k;
-        if (j < 0 || j >= rows1[i]) continue;
-        cols2.row(off2[i] + m).segment(k * c1, c1) = a1.row(off1[i] + j);
-      }
-  const RowMatrixF a2 = apply(conv2_, cols2, true);
-  const RowMatrixF movements = apply(movement_out_, a2);
-  const RowMatrixF gru_in = apply(motion_input_, movements);
+    for (std::int64_t i = i0; i < i1; ++i) {
+      const float* motion = features + i * t * fd;
+      for (std::int64_t j = 0; j < rows1[i]; ++j)
+        for (int k = 0; k < 4; ++k) {
+          const std::int64_t frame = 2 * j - 1 + k;
+          if (frame < 0 || frame >= lengths[i]) continue;
+          std::copy(motion + frame * fd, motion + frame * fd + din, &cols1(off1[i] - off1[i0] + j, k * din));
+        }
+    }
+    apply_into(conv1_, cols1.data(), r1, cols1.cols(), a1.data(), c1, true);
+
+    // Conv 2 im2col: row m = conv 1 outputs 2m-1 .. 2m+2; outside [0, P1) the conv's zero padding
+    // (index -1, and P1 when the motion fills the padded batch).
+    cols2.topRows(r2).setZero();
+#pragma omp parallel for schedule(static)
+    for (std::int64_t i = i0; i < i1; ++i)
+      for (std::int64_t m = 0; m < steps[i]; ++m)
+        for (int k = 0; k < 4; ++k) {
+          const std::int64_t j = 2 * m - 1 + k;
+          if (j < 0 || j >= rows1[i]) continue;
+          cols2.row(off2[i] - off2[i0] + m).segment(k * c1, c1) = a1.row(off1[i] - off1[i0] + j);
+        }
+    apply_into(conv2_, cols2.data(), r2, cols2.cols(), a2.data(), c2, true);
+    apply_into(movement_out_, a2.data(), r2, c2, movements.data(), cm);
+    apply_into(motion_input_, movements.data(), r2, cm, gru_in.row(off2[i0]).data(), gru_in.cols());
+  }
 
   const std::vector<std::int64_t> offsets(off2.begin(), off2.end() - 1);
   return apply_head(motion_head_, bigru_final(motion_gru_, gru_in, offsets, steps));

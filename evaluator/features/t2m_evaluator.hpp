@@ -75,6 +75,7 @@ class T2MEvaluator {
   struct BiGRU {
     int hidden = 0;
     Linear input;  // both directions' W_ih stacked: (6H, in); rows [0,3H) forward, [3H,6H) reverse
+    PackedMatrix ih_packed[2];  // each direction's (3H, in) rows of input.weight packed (filled by load)
     // Per direction d and hidden-unit block b: the rows {r, z, n} x block of W_hh, (3 Bb, H), and
     // their biases; the recurrence runs the blocks in parallel.
     std::vector<RowMatrixF> hh_block[2];
