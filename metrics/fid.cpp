@@ -176,7 +176,13 @@ bool half_factor(const MatD& s, MatD& h, TraceSqrtResult& out) {
       l[i] = 0;
     }
   }
-  h = es.eigenvectors() * l.cwiseSqrt().asDiagonal();
+  // Only the columns of positive eigenvalues: the others are zero, and dropping them shrinks the
+  // SVD that follows (to about half its size when S is singular, say N < D) without changing its
+  // nonzero singular values.
+  const Eigen::Index n = l.size();
+  Eigen::Index first = 0;  // eigenvalues are ascending
+  while (first < n && !(l[first] > 0)) ++first;
+  h = es.eigenvectors().rightCols(n - first) * l.tail(n - first).cwiseSqrt().asDiagonal();
   return true;
 }
 
@@ -197,6 +203,7 @@ TraceSqrtResult nuclear_norm_route(const MatD& s1, const MatD& s2) {
     out.finite = false;
     return out;
   }
+  if (a.size() == 0) return out;  // a zero covariance: the trace is 0
   Eigen::BDCSVD<MatD> svd(a);
   out.trace = svd.singularValues().sum();
   out.finite = std::isfinite(out.trace);
