@@ -2,10 +2,11 @@
 //
 // Layout of the computation (all float32, like the reference):
 //   1. gather the rows each layer needs (im2col for the convolutions, valid tokens for text),
-//   2. one GEMM per layer over all sequences and steps (fixed column blocks in parallel),
+//   2. one GEMM per layer over the rows of a chunk of motions (the convolutional front end) or of
+//      all sentences (fixed column blocks in parallel),
 //   3. the GRU recurrence batched across the sequences still running at each step (sequences are
-//      ordered by length, longest first, so the running ones are always the first k rows), with the
-//      two directions and fixed blocks of hidden units in parallel,
+//      ordered by length, longest first, so the running ones are always the first k rows): the
+//      step's input projections, then the two directions and fixed blocks of hidden units in parallel,
 //   4. the output head on the concatenated final states.
 #include "evaluator/features/t2m_evaluator.hpp"
 
