@@ -35,8 +35,11 @@ void householder(const MatrixXd& a, Index col, Index first, VectorXd& v, double&
 // step's rank-2 update A -= vp wp^T + wp vp^T, then accumulate p = A v from the updated columns
 // (their dot products with v into p[j], p[j+1], their scatter below). One pass reads each column once
 // and p once per pair; the two dot products are independent chains.
-inline void update_and_multiply_pair(double* c0, double* c1, Eigen::Index j, Eigen::Index n,
-                                     const double* vp, const double* wp, const double* v, double* p) {
+// The pointers never overlap (two matrix columns and four vectors); saying so lets clang vectorise too.
+inline void update_and_multiply_pair(double* __restrict c0, double* __restrict c1, Eigen::Index j,
+                                     Eigen::Index n, const double* __restrict vp,
+                                     const double* __restrict wp, const double* __restrict v,
+                                     double* __restrict p) {
   const double w0 = wp[j], vp0 = vp[j], v0 = v[j];
   const double w1 = wp[j + 1], vp1 = vp[j + 1], v1 = v[j + 1];
   c0[j] -= vp[j] * w0 + wp[j] * vp0;
