@@ -1,6 +1,12 @@
 // Eigenvalues of a dense symmetric matrix (see symmetric_eigenvalues.hpp for the method).
 #include "metrics/symmetric_eigenvalues.hpp"
 
+// At -O1 (the sanitizer build) clang runs no loop vectoriser and warns that the `omp simd` below was
+// not honoured; the loop is correct either way.
+#if defined(__clang__)
+#pragma clang diagnostic ignored "-Wpass-failed"
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
