@@ -319,8 +319,9 @@ T2MEvaluator T2MEvaluator::load(const std::string& path) {
 }
 
 void T2MEvaluator::pack_kernels() {
-  for (Linear* l : {&conv1_, &conv2_, &movement_out_, &motion_input_, &motion_gru_.input, &motion_head_.fc0,
-                    &motion_head_.fc3, &pos_emb_, &text_input_, &text_gru_.input, &text_head_.fc0, &text_head_.fc3})
+  // The GRUs' stacked input weights are packed per direction below (ih_packed), not as one Linear.
+  for (Linear* l : {&conv1_, &conv2_, &movement_out_, &motion_input_, &motion_head_.fc0, &motion_head_.fc3,
+                    &pos_emb_, &text_input_, &text_head_.fc0, &text_head_.fc3})
     l->packed = pack_weights(l->weight);
   for (BiGRU* g : {&motion_gru_, &text_gru_})
     for (int d = 0; d < 2; ++d) {

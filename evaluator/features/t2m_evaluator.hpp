@@ -90,7 +90,7 @@ class T2MEvaluator {
   };
 
  private:
-  void pack_kernels();  // fills every Linear::packed and BiGRU::hh_packed from the loaded weights
+  void pack_kernels();  // fills Linear::packed, BiGRU::ih_packed and BiGRU::hh_packed from the weights
 
   std::string path_;
   int feature_dim_ = 0, embedding_dim_ = 0, word_dim_ = 0, pos_dim_ = 0;
