@@ -112,7 +112,7 @@ void score_retrieval(Row& row, const RowMatrixF& emb, const RowMatrixF& text, co
 
 void score_fid(Row& row, const GaussianStats& stats, const GaussianStats& reference, std::vector<std::string>& warnings) {
   FrechetDiagnostics diagnostics;
-  row.values["fid"].push_back(frechet_distance(reference.mu, reference.sigma, stats.mu, stats.sigma, &diagnostics));
+  row.values["fid"].push_back(frechet_distance(reference, stats, &diagnostics));
   if (!diagnostics.warning.empty() && !row.warned_fid) {
     warnings.push_back(fmt::format("{}: FID: {}", row.label, diagnostics.warning));
     row.warned_fid = true;

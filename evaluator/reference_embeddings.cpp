@@ -135,6 +135,11 @@ void ReferenceEmbeddings::save(const std::string& path) const {
     const auto d = static_cast<std::int64_t>(st.mu.size());
     a[key_name("mu", k.first, k.second)] = NpyArray::from_float32({d}, st.mu.data());
     a[key_name("sigma", k.first, k.second)] = NpyArray::from_float64({d, d}, st.sigma.data());  // symmetric
+    if (st.centred.size() > 0) {  // few rows: the FID's data route needs them (no larger than sigma)
+      const RowMatrixD centred = st.centred;
+      a[key_name("centred", k.first, k.second)] =
+          NpyArray::from_float64({static_cast<std::int64_t>(centred.rows()), d}, centred.data());
+    }
   }
   save_npz(path, a, false);
 }
@@ -175,6 +180,14 @@ void ReferenceEmbeddings::load(const std::string& path) {
       st.mu = Eigen::Map<const Eigen::VectorXf>(mu.data(), d);
       const auto s = sigma.to_float64();
       st.sigma = Eigen::Map<const Eigen::MatrixXd>(s.data(), d, d);
+      const std::string centred_key = key_name("centred", rep, k.second);
+      if (a.count(centred_key)) {
+        const auto& c = member(a, path, centred_key);
+        if (c.shape.size() != 2 || c.shape[1] != d || c.shape[0] < 2 || c.shape[0] > d)
+          throw InputError(path, centred_key, fmt::format("expected (N, {}) with 2 <= N <= {}", d, d));
+        const auto values = c.to_float64();
+        st.centred = Eigen::Map<const RowMatrixD>(values.data(), c.shape[0], d);
+      }
       stats_[k] = std::move(st);
     }
   }

@@ -186,27 +186,70 @@ bool half_factor(const MatD& s, MatD& h, TraceSqrtResult& out) {
   return true;
 }
 
-// Singular or ill-conditioned S1: tr sqrtm(S1 S2) is the nuclear norm of H2^T H1 (the sum of its
-// singular values), with H1, H2 the eigen square-root factors. The route through the eigenvalues of
-// W^T S2 W would take square roots of its near-zero eigenvalues, turning their absolute round-off
-// eps |S1| |S2| into errors of sqrt(eps |S1| |S2|) that differ from CPU to CPU; singular values carry
-// their round-off (eps |H1| |H2|) unamplified into the sum.
+// S = L L^T when S is positive definite to working precision: every squared pivot above
+// kCholeskyPivotFloor times the largest variance (Cholesky's backward error, n eps |S|, would otherwise
+// reach the product's near-zero eigenvalues, whose square roots magnify it).
+bool cholesky_factor(const MatD& s, MatD& l) {
+  Eigen::LLT<MatD> llt(s);
+  if (llt.info() != Eigen::Success) return false;
+  l = llt.matrixL();
+  const double floor = kCholeskyPivotFloor * s.diagonal().maxCoeff();
+  for (Eigen::Index i = 0; i < l.rows(); ++i)
+    if (!(std::isfinite(l(i, i)) && l(i, i) * l(i, i) > floor)) return false;
+  return true;
+}
+
+// tr sqrtm(S1 S2) as the nuclear norm of H2^T H1 (the sum of its singular values) for any factors
+// H_k H_k^T = S_k: the singular values of H2^T H1 are the square roots of the eigenvalues of
+// H1^T S2 H1, which shares its nonzero spectrum with S1 S2.
+void add_singular_value_sum(const MatD& h1, const MatD& h2, TraceSqrtResult& out) {
+  MatD a;
+  blocked_transpose_product(h2, h1, a);  // H2^T H1
+  if (!all_finite(a)) {
+    out.finite = false;
+    return;
+  }
+  if (a.size() == 0) return;  // a zero covariance: the trace is 0
+  Eigen::BDCSVD<MatD> svd(a);
+  out.trace = svd.singularValues().sum();
+  out.finite = std::isfinite(out.trace);
+}
+
+// Singular or ill-conditioned S1: the nuclear norm of H2^T H1 with H1, H2 the eigen square-root
+// factors. The route through the eigenvalues of W^T S2 W would take square roots of its near-zero
+// eigenvalues, turning their absolute round-off eps |S1| |S2| into errors of sqrt(eps |S1| |S2|) that
+// differ from CPU to CPU; singular values carry their round-off (eps |H1| |H2|) unamplified into the sum.
 TraceSqrtResult nuclear_norm_route(const MatD& s1, const MatD& s2) {
   TraceSqrtResult out;
-  MatD h1, h2, a;
+  MatD h1, h2;
   if (!half_factor(s1, h1, out) || !half_factor(s2, h2, out)) {
     out.finite = false;
     return out;
   }
-  blocked_transpose_product(h2, h1, a);  // H2^T H1
-  if (!all_finite(a)) {
+  add_singular_value_sum(h1, h2, out);
+  return out;
+}
+
+// One side's factor for the data route: its centred rows when kept (H = X^T / sqrt(N - 1), D x N),
+// else Cholesky's L, else the eigen square root.
+bool side_factor(const MatD& s, const MatD& centred, MatD& h, TraceSqrtResult& out) {
+  if (centred.size() > 0) {
+    h = centred.transpose() * (1.0 / std::sqrt(static_cast<double>(centred.rows() - 1)));
+    return true;
+  }
+  return cholesky_factor(s, h) || half_factor(s, h, out);
+}
+
+// A side with few rows (N <= D) gives its factor straight from its data: the nuclear norm of an
+// N2 x N1 (or D x N1) product, with no eigendecomposition of the singular covariance at all.
+TraceSqrtResult data_route(const MatD& s1, const MatD& c1, const MatD& s2, const MatD& c2) {
+  TraceSqrtResult out;
+  MatD h1, h2;
+  if (!side_factor(s1, c1, h1, out) || !side_factor(s2, c2, h2, out)) {
     out.finite = false;
     return out;
   }
-  if (a.size() == 0) return out;  // a zero covariance: the trace is 0
-  Eigen::BDCSVD<MatD> svd(a);
-  out.trace = svd.singularValues().sum();
-  out.finite = std::isfinite(out.trace);
+  add_singular_value_sum(h1, h2, out);
   return out;
 }
 
@@ -214,17 +257,8 @@ TraceSqrtResult trace_sqrt_product(const MatD& s1, const MatD& s2) {
   TraceSqrtResult out;
   const Eigen::Index n = s1.rows();
   MatD w;
-  Eigen::LLT<MatD> llt(s1);
-  bool use_cholesky = llt.info() == Eigen::Success;
-  if (use_cholesky) {
-    w = llt.matrixL();
-    // Cholesky's backward error (n eps |S1|) reaches the product's near-zero eigenvalues, whose
-    // square roots magnify it; with a tiny pivot (near-singular S1) the nuclear-norm route is more accurate.
-    const double floor = kCholeskyPivotFloor * s1.diagonal().maxCoeff();
-    for (Eigen::Index i = 0; i < n && use_cholesky; ++i)
-      use_cholesky = std::isfinite(w(i, i)) && w(i, i) * w(i, i) > floor;
-  }
-  if (!use_cholesky) return nuclear_norm_route(s1, s2);
+  // With a tiny pivot (near-singular S1) the nuclear-norm route is more accurate.
+  if (!cholesky_factor(s1, w)) return nuclear_norm_route(s1, s2);
   MatD m;
   lower_congruence(w, s2, m);  // the lower triangle of W^T S2 W
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -305,12 +339,16 @@ GaussianStats gaussian_stats(const ConstRowsF& activations) {
     rows *= scale;
   }
   symmetric_part(sigma, sigma, /*upper_only=*/true);
+  if (n <= d) stats.centred = std::move(xc);
   return stats;
 }
 
-double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma1,
-                        const Eigen::VectorXf& mu2, const Eigen::MatrixXd& sigma2,
-                        FrechetDiagnostics* diagnostics) {
+namespace {
+
+// The distance for both public faces; c1, c2 are the sides' centred rows or empty.
+double frechet_core(const Eigen::VectorXf& mu1, const MatD& sigma1, const MatD& c1,
+                    const Eigen::VectorXf& mu2, const MatD& sigma2, const MatD& c2,
+                    FrechetDiagnostics* diagnostics) {
   const Eigen::Index d = mu1.size();
   if (mu2.size() != d || sigma1.rows() != d || sigma1.cols() != d || sigma2.rows() != d ||
       sigma2.cols() != d) {
@@ -324,6 +362,14 @@ double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma
   if (!all_finite(mu1.data(), d) || !all_finite(mu2.data(), d) || !all_finite(sigma1) ||
       !all_finite(sigma2))
     throw std::invalid_argument("frechet_distance: mu or sigma contains NaN or inf");
+  for (const MatD* c : {&c1, &c2}) {
+    if (c->size() > 0 && (c->cols() != d || c->rows() < 2 || !all_finite(*c))) {
+      std::ostringstream msg;
+      msg << "frechet_distance: centred rows of " << c->rows() << "x" << c->cols()
+          << " for D = " << d << " (need at least 2 rows of D finite values)";
+      throw std::invalid_argument(msg.str());
+    }
+  }
 
   FrechetDiagnostics local;
   FrechetDiagnostics& diag = diagnostics ? *diagnostics : local;
@@ -340,14 +386,17 @@ double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma
 
   // Only the symmetric part of each covariance is used (np.cov output is symmetric up to round-off).
   MatD s1, s2;
-  symmetric_part(sigma1, s1);
-  symmetric_part(sigma2, s2);
-  TraceSqrtResult tr = trace_sqrt_product(s1, s2);
+  const bool data = c1.size() > 0 || c2.size() > 0;
+  if (!data || c1.size() == 0) symmetric_part(sigma1, s1);
+  if (!data || c2.size() == 0) symmetric_part(sigma2, s2);
+  TraceSqrtResult tr = data ? data_route(s1, c1, s2, c2) : trace_sqrt_product(s1, s2);
   std::ostringstream warning;
   if (!tr.finite) {
     // The reference retries sqrtm with 1e-6 on both diagonals when the first result is not finite;
     // the trace terms tr(S1), tr(S2) keep the unregularised matrices, as there.
     const double eps = 1e-6;
+    if (s1.size() == 0) symmetric_part(sigma1, s1);
+    if (s2.size() == 0) symmetric_part(sigma2, s2);
     s1.diagonal().array() += eps;
     s2.diagonal().array() += eps;
     tr = trace_sqrt_product(s1, s2);
@@ -373,15 +422,28 @@ double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma
   return ((static_cast<double>(mean_term) + tr1) + tr2) - 2.0 * tr.trace;
 }
 
+}  // namespace
+
+double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma1,
+                        const Eigen::VectorXf& mu2, const Eigen::MatrixXd& sigma2,
+                        FrechetDiagnostics* diagnostics) {
+  const MatD none;
+  return frechet_core(mu1, sigma1, none, mu2, sigma2, none, diagnostics);
+}
+
+double frechet_distance(const GaussianStats& first, const GaussianStats& second,
+                        FrechetDiagnostics* diagnostics) {
+  return frechet_core(first.mu, first.sigma, first.centred, second.mu, second.sigma, second.centred,
+                      diagnostics);
+}
+
 double fid(const ConstRowsF& gt, const ConstRowsF& gen, FrechetDiagnostics* diagnostics) {
   if (gt.cols() != gen.cols()) {
     std::ostringstream msg;
     msg << "fid: gt has " << gt.cols() << " columns, gen has " << gen.cols();
     throw std::invalid_argument(msg.str());
   }
-  const GaussianStats a = gaussian_stats(gt);
-  const GaussianStats b = gaussian_stats(gen);
-  return frechet_distance(a.mu, a.sigma, b.mu, b.sigma, diagnostics);
+  return frechet_distance(gaussian_stats(gt), gaussian_stats(gen), diagnostics);
 }
 
 }  // namespace unihm

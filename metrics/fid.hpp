@@ -7,10 +7,13 @@
 namespace unihm {
 
 // Mean in float32 (rows summed in order in float32, then divided by N, as numpy does on axis 0) and
-// the unbiased (N-1) covariance in float64.
+// the unbiased (N-1) covariance in float64. With no more rows than columns the covariance is singular
+// (rank <= N - 1) and the centred float64 rows are kept as well (sigma = centred^T centred / (N - 1)):
+// the trace term is then the nuclear norm of an N2 x N1 product, far cheaper than factoring sigma.
 struct GaussianStats {
   Eigen::VectorXf mu;
   Eigen::MatrixXd sigma;
+  Eigen::MatrixXd centred;  // (N, D) when N <= D, else empty
 };
 
 GaussianStats gaussian_stats(const ConstRowsF& activations);
@@ -27,6 +30,11 @@ struct FrechetDiagnostics {
 // std::invalid_argument on NaN/inf input or mismatched sizes.
 double frechet_distance(const Eigen::VectorXf& mu1, const Eigen::MatrixXd& sigma1,
                         const Eigen::VectorXf& mu2, const Eigen::MatrixXd& sigma2,
+                        FrechetDiagnostics* diagnostics = nullptr);
+
+// The same distance from two sets' statistics; where a side carries its centred rows, tr sqrtm(S1 S2)
+// is the sum of singular values of H2^T H1 with that side's H = centred^T / sqrt(N - 1).
+double frechet_distance(const GaussianStats& first, const GaussianStats& second,
                         FrechetDiagnostics* diagnostics = nullptr);
 
 // fid(gt, gen) = frechet_distance(stats(gt), stats(gen)); gt first, as the reference calls it.

@@ -101,6 +101,7 @@ def test_saved_reference_is_reused_and_checked(sets, tmp_path):
         e.update(gen["joints"], gen["lengths"], texts=gen["texts"])
     assert comparable(again.compute(**SETTINGS)) == comparable(ev.compute(**SETTINGS))
     assert "motions_rep2_pass1" in np.load(path).files
+    assert "centred_rep2_pass1" in np.load(path).files  # 128 rows of 128-d features: FID's data route
     other = dict(gt, joints=(gt["joints"] * 1.001).astype(np.float32))
     with pytest.raises(ue.InputError, match="ground_truth_hash"):
         ue.Evaluator(other, features="embedded").load_reference(path)

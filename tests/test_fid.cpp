@@ -8,6 +8,7 @@
 #include <omp.h>
 
 #include <Eigen/QR>
+#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -128,10 +129,80 @@ TEST_CASE("rank-deficient covariances (N < D) give a finite FID without warnings
   CHECK(std::isfinite(f));
   CHECK(f > 0);
   CHECK(diag.warning.empty());
-  // The same set twice is still ~0 although sigma is singular: the ~156 zero eigenvalues come back
-  // as round-off of order eps * |S|^2 whose square roots add up to ~1e-8 of the trace.
+  // The same set twice from the covariances alone is still ~0 although sigma is singular: the ~156
+  // zero eigenvalues come back as round-off of order eps * |S|^2 whose square roots add up to ~1e-8
+  // of the trace. From the rows (the data route) the trace term is the nuclear norm of the PSD
+  // F F^T, its trace to round-off (n^2 eps relative, 2e-12 here).
   const auto s = unihm::gaussian_stats(gt);
-  CHECK(std::abs(unihm::fid(gt, gt)) < 1e-6 * 2 * s.sigma.trace());
+  CHECK(std::abs(unihm::frechet_distance(s.mu, s.sigma, s.mu, s.sigma)) < 1e-6 * 2 * s.sigma.trace());
+  CHECK(std::abs(unihm::fid(gt, gt)) < 1e-10 * 2 * s.sigma.trace());
+}
+
+namespace {
+
+// Sum of singular values of B A^T in long double (JacobiSVD): the data route's trace term to far
+// below float64 round-off.
+double nuclear_norm_long_double(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  using MatL = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+  const MatL p = b.cast<long double>() * a.cast<long double>().transpose();
+  Eigen::JacobiSVD<MatL> svd(p);
+  return static_cast<double>(svd.singularValues().sum());
+}
+
+}  // namespace
+
+TEST_CASE("few rows: the FID's data route is the nuclear norm of the centred rows' product", "[fid]") {
+  const RowMatrixF gt = correlated(100, 256, 6, 0.0f);
+  const RowMatrixF gen = correlated(80, 256, 7, 0.2f);
+  const auto a = unihm::gaussian_stats(gt);
+  const auto b = unihm::gaussian_stats(gen);
+  REQUIRE(a.centred.rows() == 100);
+  REQUIRE(b.centred.rows() == 80);
+  REQUIRE(a.centred.cols() == 256);
+  CHECK(unihm::gaussian_stats(correlated(300, 256, 6, 0.0f)).centred.size() == 0);  // N > D: none
+  // sigma is the centred rows' Gram matrix over N - 1 (the same products, so to a few ulps).
+  const Eigen::MatrixXd gram = a.centred.transpose() * a.centred / 99.0;
+  CHECK((gram - a.sigma).cwiseAbs().maxCoeff() < 1e-12 * a.sigma.cwiseAbs().maxCoeff());
+
+  unihm::FrechetDiagnostics diag;
+  const double f = unihm::fid(gt, gen, &diag);
+  CHECK(diag.warning.empty());
+  CHECK(diag.clamped_negative_eigenvalues == 0);  // nothing is factored, so nothing is clamped
+  CHECK(f == unihm::frechet_distance(a, b));
+  // The trace term against long double: with both means equal FID is tr S1 + tr S2 - 2 |F2 F1^T|_*.
+  // Bound: the float64 product and SVD perturb F2 F1^T by at most (D + 2 N) eps |F1|_F |F2|_F, which
+  // moves each of the 80 singular values at most that much (Weyl); FID carries the term twice; the
+  // traces' sums add D eps each.
+  auto b_same_mean = b;
+  b_same_mean.mu = a.mu;
+  const double same_mean = unihm::frechet_distance(a, b_same_mean);
+  const Eigen::MatrixXd fa = a.centred / std::sqrt(99.0), fb = b.centred / std::sqrt(79.0);
+  const double traces = a.sigma.trace() + b.sigma.trace();
+  const double accurate = traces - 2 * nuclear_norm_long_double(fa, fb);
+  const double eps = std::numeric_limits<double>::epsilon();
+  const double bound = 2 * 80 * (256 + 2 * 100) * eps * fa.norm() * fb.norm() + 256 * eps * traces;
+  CHECK(std::abs(same_mean - accurate) < bound);
+  CHECK(bound < 1e-6 * same_mean);  // a bound that means something
+  // The covariance route agrees to its own (square-root amplified) accuracy.
+  CHECK(unihm::frechet_distance(a.mu, a.sigma, b.mu, b.sigma) == Approx(f).epsilon(1e-6));
+
+  // One side with rows, the other only its covariance (a full-rank one: Cholesky's factor).
+  const RowMatrixF many = correlated(600, 256, 8, 0.1f);
+  auto c = unihm::gaussian_stats(many);
+  const double mixed = unihm::frechet_distance(a, c);
+  const double both_sigma = unihm::frechet_distance(a.mu, a.sigma, c.mu, c.sigma);
+  CHECK(mixed == Approx(both_sigma).epsilon(1e-6));
+  CHECK(unihm::frechet_distance(c, a) == Approx(mixed).epsilon(1e-12));  // symmetric to round-off
+
+  // Malformed rows are named errors.
+  auto bad = a;
+  bad.centred = Eigen::MatrixXd::Zero(10, 255);
+  CHECK_THROWS_AS(unihm::frechet_distance(bad, b), std::invalid_argument);
+  bad.centred = Eigen::MatrixXd::Zero(1, 256);
+  CHECK_THROWS_AS(unihm::frechet_distance(bad, b), std::invalid_argument);
+  bad.centred = a.centred;
+  bad.centred(3, 4) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(unihm::frechet_distance(bad, b), std::invalid_argument);
 }
 
 TEST_CASE("a covariance that is not PSD is clamped with a warning instead of crashing", "[fid]") {
@@ -181,4 +252,12 @@ TEST_CASE("FID is bitwise identical for 1 and 2 threads", "[fid]") {
   CHECK(s1.mu == s2.mu);
   CHECK(s1.sigma == s2.sigma);
   CHECK(f1 == f2);
+  // Few rows (the data route), one of them a partial block.
+  const RowMatrixF few_gt = correlated(150, 200, 10, 0.0f), few_gen = correlated(130, 200, 11, 0.1f);
+  omp_set_num_threads(1);
+  const double d1 = unihm::fid(few_gt, few_gen);
+  omp_set_num_threads(2);
+  const double d2 = unihm::fid(few_gt, few_gen);
+  omp_set_num_threads(saved);
+  CHECK(d1 == d2);
 }

@@ -295,4 +295,19 @@ def test_fid_near_identical_singular():
           f"scipy {scipy_route:.10f}")
     assert bound < 1e-5 * accurate  # a bound that means something at FID ~ 0.005
     assert abs(ours - accurate) < bound
+    # From the rows (fid() and the protocol when N <= D): the nuclear norm of F2 F1^T, F the centred
+    # float64 rows over sqrt(N - 1). The float64 product and SVD perturb F2 F1^T by E with
+    # |E|_F <= (D + 2 N) eps |F1|_F |F2|_F, and the singular values' sum moves by at most |E|_* <=
+    # sqrt(N) |E|_F (Mirsky); FID carries it twice. That is inside one side's share of the bound, so the
+    # bound holds for this route against the same accurate value too.
+    def rows(x):
+        x64 = x.astype(np.float64)
+        return (x64 - x64.mean(axis=0)) / np.sqrt(len(x) - 1)
+    fa, fb = rows(a), rows(b)
+    row_bound = (2 * np.sqrt(len(a)) * (n + 2 * len(a)) * np.finfo(np.float64).eps
+                 * np.linalg.norm(fa) * np.linalg.norm(fb))
+    assert row_bound < one_side
+    from_rows = unihm_eval.fid(a, b)
+    print(f"from the rows {from_rows:.10f} (off by {abs(from_rows - accurate):.2g}, row bound {row_bound:.2g})")
+    assert abs(from_rows - accurate) < bound
     assert abs(scipy_route - accurate) < 1e-5
