@@ -3,6 +3,8 @@
 
 #include "model/few_rows_linear.hpp"
 
+#include <omp.h>
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -140,22 +142,34 @@ void Denoiser::predict(const Eigen::Ref<const RowMatrixF>& x_t, const Eigen::Ref
   if (x_t.rows() != 1 && x_t.rows() != rows)
     throw std::invalid_argument("Denoiser: x_t has " + std::to_string(x_t.rows()) + " rows for " +
                                 std::to_string(rows) + " conditions");
+  const int in_cols = config_.previous_chunk ? 2 * config_.chunk() : config_.chunk();
+  if (x_t.cols() != config_.chunk() || cond.cols() != config_.width || time_emb.size() != config_.width)
+    throw std::invalid_argument("Denoiser: x_t must have " + std::to_string(config_.chunk()) +
+                                " columns and cond / time embedding " + std::to_string(config_.width));
   if (config_.previous_chunk) {
     if (prev.size() != config_.chunk())
       throw std::invalid_argument("Denoiser: the previous chunk must have " + std::to_string(config_.chunk()) + " values");
-    w.in.resize(x_t.rows(), 2 * config_.chunk());
+    w.in.resize(x_t.rows(), in_cols);
     w.in.leftCols(config_.chunk()) = x_t;
     w.in.rightCols(config_.chunk()).rowwise() = prev;
-    few_rows_forward(in_proj_, w.in, w.a);
   } else {
-    few_rows_forward(in_proj_, x_t, w.a);
+    w.in = x_t;
   }
-  w.h.resize(rows, config_.width);
-  if (x_t.rows() == 1) w.h.rowwise() = w.a.row(0);  // one noisy chunk, several conditions (CFG)
-  else w.h = w.a;
   w.b.resize(rows, config_.width);
   w.b = cond;
   w.b.rowwise() += time_emb;  // c = cond + time, the same for every block
+  if (rows > 4) predict_layers(rows, w);  // beyond the few-row products (not the sampler's case)
+  else predict_few_rows(rows, w);
+  w.ln = w.h;
+  ln_out_.apply(w.ln);
+  few_rows_forward(out_proj_, w.ln, x0);
+}
+
+void Denoiser::predict_layers(Eigen::Index rows, DenoiserWork& w) const {
+  few_rows_forward(in_proj_, w.in, w.a);
+  w.h.resize(rows, config_.width);
+  if (w.a.rows() == 1) w.h.rowwise() = w.a.row(0);  // one noisy chunk, several conditions (CFG)
+  else w.h = w.a;
   for (const Block& blk : blocks_) {
     w.ln = w.h;
     blk.ln.apply(w.ln);
@@ -165,9 +179,41 @@ void Denoiser::predict(const Eigen::Ref<const RowMatrixF>& x_t, const Eigen::Ref
     few_rows_forward(blk.fc2, w.a, w.ln);
     w.h += w.ln;
   }
-  w.ln = w.h;
-  ln_out_.apply(w.ln);
-  few_rows_forward(out_proj_, w.ln, x0);
+}
+
+// One parallel region for the whole pass: each thread computes its fixed column blocks of every
+// product (the bits of few_rows_forward), two barriers per block; the LayerNorms, which need whole
+// rows, are computed by every thread into its own buffer. About 11 products per pass and 700 passes
+// per sample made the fork and join per product a large share of the denoiser's time.
+void Denoiser::predict_few_rows(Eigen::Index rows, DenoiserWork& w) const {
+  const int width = config_.width;
+  w.first.resize(w.in.rows(), width);
+  w.h.resize(rows, width);
+  w.a.resize(rows, width);
+  w.y.resize(rows, width);
+  const bool parallel = !blocks_.empty() && few_rows_parallel(blocks_[0].fc1, rows);
+#pragma omp parallel if (parallel)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    const auto [c0, c1] = few_rows_columns(blocks_.empty() ? in_proj_ : blocks_[0].fc1, t, nt);
+    const Eigen::Index n = c1 - c0;
+    few_rows_share(in_proj_, w.in, w.first, t, nt);
+    for (Eigen::Index r = 0; r < rows; ++r)  // one noisy chunk, several conditions (CFG)
+      w.h.row(r).segment(c0, n) = w.first.row(w.first.rows() == 1 ? 0 : r).segment(c0, n);
+    RowMatrixF ln(rows, width);
+#pragma omp barrier
+    for (const Block& blk : blocks_) {
+      ln = w.h;
+      blk.ln.apply(ln);
+      ln += w.b;
+      few_rows_share(blk.fc1, ln, w.a, t, nt);
+      w.a.middleCols(c0, n) = w.a.middleCols(c0, n).unaryExpr([](float v) { return nn::silu(v); });
+#pragma omp barrier
+      few_rows_share(blk.fc2, w.a, w.y, t, nt);
+      w.h.middleCols(c0, n) += w.y.middleCols(c0, n);
+#pragma omp barrier
+    }
+  }
 }
 
 }  // namespace unihm

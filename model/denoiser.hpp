@@ -37,7 +37,7 @@ struct DenoiserConfig {
 
 // Per-call buffers, reused across steps so the inner loop allocates nothing.
 struct DenoiserWork {
-  RowMatrixF h, ln, a, b, in;
+  RowMatrixF h, ln, a, b, in, first, y;
 };
 
 class Denoiser {
@@ -68,6 +68,10 @@ class Denoiser {
 
  private:
   static void load_trajectory(const WeightReader& reader, Denoiser& d);
+  // predict's residual stream w.h from w.in (and w.b: c = cond + time): layer by layer, or for 1-4
+  // rows in one parallel region.
+  void predict_layers(Eigen::Index rows, DenoiserWork& w) const;
+  void predict_few_rows(Eigen::Index rows, DenoiserWork& w) const;
   struct Block {
     nn::LayerNorm ln;
     nn::Linear fc1, fc2;

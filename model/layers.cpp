@@ -99,7 +99,7 @@ void quick_gelu(RowMatrixF& x) {
   x = x.unaryExpr([](float v) { return v / (1.0f + std::exp(-1.702f * v)); });
 }
 void silu(RowMatrixF& x) {
-  x = x.unaryExpr([](float v) { return v / (1.0f + std::exp(-v)); });
+  x = x.unaryExpr([](float v) { return silu(v); });
 }
 void relu(RowMatrixF& x) { x = x.cwiseMax(0.0f); }
 

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <cmath>
 
 namespace unihm {
 
@@ -59,6 +60,7 @@ void gelu(RowMatrixF& x);        // exact (erf) GELU, nn.GELU()
 void gelu_tanh(RowMatrixF& x);   // nn.GELU(approximate="tanh")
 void quick_gelu(RowMatrixF& x);  // x * sigmoid(1.702 x), OpenAI CLIP
 void silu(RowMatrixF& x);
+inline float silu(float v) { return v / (1.0f + std::exp(-v)); }  // one value, the same bits
 void relu(RowMatrixF& x);
 void softmax_rows(Eigen::Ref<RowMatrixF> x);  // numerically stable, per row
 

@@ -83,6 +83,27 @@ TEST_CASE("few-row 16-bit products do not depend on the thread count", "[few_row
   CHECK(one == two);
 }
 
+TEST_CASE("few_rows_share: each thread's columns in one region give few_rows_forward's bits", "[few_rows]") {
+  const auto format = GENERATE(nn::HalfFormat::none, nn::HalfFormat::f16);
+  const int rows = GENERATE(1, 2, 3);
+  const nn::Linear l = random_layer(77, 203, format, 9);  // 4 blocks of 64 columns, the last partial
+  RowMatrixF x = RowMatrixF::Random(rows, 77);
+  RowMatrixF want;
+  few_rows_forward(l, x, want);
+  for (int threads = 1; threads <= 5; ++threads) {  // more threads than blocks too: some own none
+    RowMatrixF y = RowMatrixF::Constant(rows, 203, -7.0f);
+    Eigen::Index covered = 0;
+    for (int t = 0; t < threads; ++t) {  // the threads' shares, one after another
+      const auto [c0, c1] = few_rows_columns(l, t, threads);
+      CHECK(c0 == covered);  // contiguous, in order
+      covered = c1;
+      few_rows_share(l, x, y, t, threads);
+    }
+    CHECK(covered == 203);
+    CHECK(y == want);
+  }
+}
+
 #if defined(__AVX512F__)
 TEST_CASE("AVX-512 builds read the 16-bit weights themselves", "[few_rows]") {
   nn::Linear l = random_layer(64, 32, nn::HalfFormat::bf16, 8);
