@@ -29,7 +29,9 @@ Debian Embree built with ray masks), which would make its inside test free. So t
 itself with the test-only fix <build-dir>/embree_ray_mask_shim.so preloaded
 (tests/reference/embree_ray_mask_shim.cpp, built with the tests): Open3D then pays for its own
 one-ray inside test, as it does with its own wheels. --no-ray-fix measures the broken state instead.
-The first lines say whether Open3D's rays work and how many signs differ from unihm_eval's.
+The first lines say whether Open3D's rays work and how many signs differ from unihm_eval's;
+--check-signs adds the point of the largest unsigned difference and, at the points whose signs
+differ, which side the generalised winding number agrees with.
 """
 import argparse
 import os
@@ -51,7 +53,22 @@ def parse_args():
     p.add_argument("--case", choices=["all", "icosphere", "torus", "chair"], default="all")
     p.add_argument("--no-ray-fix", action="store_true",
                    help="do not preload embree_ray_mask_shim.so (Debian's Open3D then misses every ray)")
+    p.add_argument("--check-signs", action="store_true",
+                   help="at the points (up to 2,000) where the two signs differ more than 1 mm from the surface, "
+                        "say which side the generalised winding number (numpy, float64) agrees with")
     return p.parse_args()
+
+
+def check_signs(np, mesh, points, ours_sd, theirs_sd, differ):
+    """Which side the winding number (|w| > 1/2 inside; tests/reference/winding_number.py) takes."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from reference import winding_number
+    idx = np.nonzero(differ)[0][:2000]
+    w = winding_number.winding_numbers(np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces),
+                                       points[idx].astype(np.float64))
+    inside = np.abs(w) > 0.5
+    print(f"  winding number at {len(idx)} of those points: agrees with unihm_eval at "
+          f"{int(np.sum((ours_sd[idx] < 0) == inside))}, with open3d at {int(np.sum((theirs_sd[idx] < 0) == inside))}")
 
 
 def timed(fn):
@@ -163,6 +180,12 @@ def run_case(args, np, o3d, name, mesh, points):
     print(f"open3d {o3d.__version__} ({fix}): rays {'work' if rays_work else 'MISS EVERYTHING (its sign test is free here)'}; "
           f"max | |d_unihm| - |d_open3d| | = {max_diff:.2e} m; inside fraction unihm {np.mean(ours_sd < 0):.3f}, "
           f"open3d {np.mean(theirs_sd < 0):.3f}; signs differing where |d| > 1 mm: {sign_diff}")
+    if args.check_signs:
+        k = int(np.argmax(np.abs(np.abs(ours_sd) - np.abs(theirs_sd))))
+        print(f"  largest unsigned difference at point {points[k].tolist()}: unihm_eval {abs(ours_sd[k]):.4e} m, "
+              f"open3d {abs(theirs_sd[k]):.4e} m")
+        if sign_diff:
+            check_signs(np, mesh, points, ours_sd, theirs_sd, away & ((ours_sd < 0) != (theirs_sd < 0)))
     for call, theirs, ours in runs:
         t_ours, t_theirs = median_times(ours, theirs, args.repeats)
         line = f"{call:28s} unihm_eval {t_ours:8.3f} s ({len(points) / t_ours / 1e6:6.2f} M points/s)"
