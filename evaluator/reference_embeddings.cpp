@@ -187,6 +187,7 @@ void ReferenceEmbeddings::load(const std::string& path) {
           throw InputError(path, centred_key, fmt::format("expected (N, {}) with 2 <= N <= {}", d, d));
         const auto values = c.to_float64();
         st.centred = Eigen::Map<const RowMatrixD>(values.data(), c.shape[0], d);
+        if (!st.centred.allFinite()) throw InputError(path, centred_key, "contains NaN or inf");
       }
       stats_[k] = std::move(st);
     }
