@@ -26,6 +26,12 @@ const NpyArray& member(const NpzArchive& a, const std::string& path, const std::
   return it->second;
 }
 
+// A floating-point member's values; a string, integer or boolean member is named, not converted.
+const NpyArray& floating(const NpyArray& a, const std::string& path, const std::string& key) {
+  if (!a.is_floating()) throw InputError(path, key, "expected a float32 or float64 array");
+  return a;
+}
+
 RowMatrixF matrix_from(const NpyArray& a, const std::string& path, const std::string& key) {
   if (a.shape.size() != 2 || a.dtype != DType::float32) throw InputError(path, key, "expected a 2-d float32 array");
   RowMatrixF m(a.shape[0], a.shape[1]);
@@ -176,16 +182,16 @@ void ReferenceEmbeddings::load(const std::string& path) {
       const auto d = static_cast<Eigen::Index>(array.size());
       if (sigma.size() != d * d) throw InputError(path, key_name("sigma", rep, k.second), "expected (D, D)");
       GaussianStats st;
-      const auto mu = array.to_float32();
+      const auto mu = floating(array, path, key).to_float32();
       st.mu = Eigen::Map<const Eigen::VectorXf>(mu.data(), d);
-      const auto s = sigma.to_float64();
+      const auto s = floating(sigma, path, key_name("sigma", rep, k.second)).to_float64();
       st.sigma = Eigen::Map<const Eigen::MatrixXd>(s.data(), d, d);
       const std::string centred_key = key_name("centred", rep, k.second);
       if (a.count(centred_key)) {
         const auto& c = member(a, path, centred_key);
         if (c.shape.size() != 2 || c.shape[1] != d || c.shape[0] < 2 || c.shape[0] > d)
           throw InputError(path, centred_key, fmt::format("expected (N, {}) with 2 <= N <= {}", d, d));
-        const auto values = c.to_float64();
+        const auto values = floating(c, path, centred_key).to_float64();
         st.centred = Eigen::Map<const RowMatrixD>(values.data(), c.shape[0], d);
         if (!st.centred.allFinite()) throw InputError(path, centred_key, "contains NaN or inf");
       }

@@ -102,13 +102,17 @@ def test_saved_reference_is_reused_and_checked(sets, tmp_path):
     assert comparable(again.compute(**SETTINGS)) == comparable(ev.compute(**SETTINGS))
     assert "motions_rep2_pass1" in np.load(path).files
     assert "centred_rep2_pass1" in np.load(path).files  # 128 rows of 128-d features: FID's data route
-    # A tampered reference names the key: rows of the wrong width, then a NaN.
+    # A tampered reference names the key: rows of the wrong width, strings, then a NaN.
     members = dict(np.load(path))
-    for bad in (np.zeros((4, 3)), np.where(np.arange(members["centred_rep0_pass1"].size).reshape(
+    for bad in (np.zeros((4, 3)), np.full(members["centred_rep0_pass1"].shape, "x"), np.where(np.arange(members["centred_rep0_pass1"].size).reshape(
             members["centred_rep0_pass1"].shape) == 5, np.nan, members["centred_rep0_pass1"])):
         tampered = tmp_path / "tampered.npz"
         np.savez(tampered, **dict(members, centred_rep0_pass1=bad))
         with pytest.raises(ue.InputError, match="centred_rep0_pass1"):
+            ue.Evaluator(gt, features="embedded").load_reference(tampered)
+    for key in ("mu_rep0_pass1", "sigma_rep0_pass1"):  # the statistics as strings
+        np.savez(tampered, **dict(members, **{key: np.full(members[key].shape, "x")}))
+        with pytest.raises(ue.InputError, match=key):
             ue.Evaluator(gt, features="embedded").load_reference(tampered)
     other = dict(gt, joints=(gt["joints"] * 1.001).astype(np.float32))
     with pytest.raises(ue.InputError, match="ground_truth_hash"):
