@@ -82,7 +82,8 @@ void simd_block(const nn::Linear& l, const Eigen::Ref<const RowMatrixF>& x, Eige
     for (Eigen::Index j = 0; j < full; j += 16) step(j, static_cast<__mmask16>(0xFFFF));
     if (tail) step(full, tail_mask);
     // Reduce all Q x R with compile-time bounds, then store `cols` of them: a runtime bound here made
-    // GCC keep `acc` on the stack and store every accumulator at every step (measured 2.5x slower).
+    // GCC keep `acc` on the stack and store every accumulator at every step (fixing it alone: 18.7 ->
+    // 25 GB/s at 2 threads, bench FewRowsBackboneF16).
     float sums[Q][R];
     for (int q = 0; q < Q; ++q)
       for (int r = 0; r < R; ++r) sums[q][r] = _mm512_reduce_add_ps(acc[q][r]);
