@@ -51,9 +51,10 @@ void TriangleSoup::offsets(const Eigen::Vector3d& p, const unsigned* faces, std:
 #if defined(__AVX512F__)
     // Gathered straight from the soup: writing lanes to memory and reloading them as vectors
     // stalls on store forwarding.
-    alignas(32) int idx[W];
-    for (int j = 0; j < W; ++j) idx[j] = 9 * static_cast<int>(faces[s + std::min(j, m - 1)]);  // short batches repeat
-    const __m256i base = _mm256_load_si256(reinterpret_cast<const __m256i*>(idx));
+    // The indices go into a register from scalar loads: eight int stores reloaded as one vector
+    // would stall on store forwarding (a fifth of this function's time).
+    auto face9 = [&](int j) { return 9 * static_cast<int>(faces[s + std::min(j, m - 1)]); };  // short batches repeat
+    const __m256i base = _mm256_setr_epi32(face9(0), face9(1), face9(2), face9(3), face9(4), face9(5), face9(6), face9(7));
     const double* v = xyz_.data();
     auto at = [&](int k) {  // masked form: GCC 12 warns about the unmasked one's undefined source
       return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), 0xFF, _mm256_add_epi32(base, _mm256_set1_epi32(k)), v, 8);
