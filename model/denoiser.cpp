@@ -2,6 +2,7 @@
 #include "model/denoiser.hpp"
 
 #include "model/few_rows_linear.hpp"
+#include "model/heading_frame.hpp"
 
 #include <omp.h>
 
@@ -73,10 +74,11 @@ void Denoiser::load_trajectory(const WeightReader& r, Denoiser& d) {
   const std::string kind = r.meta_string("denoiser.trajectory", "absolute");
   d.relative_ = Eigen::RowVectorXf::Zero(c.dof);
   if (kind == "absolute") return;
-  if (kind != "chunk_relative")
+  if (kind != "chunk_relative" && kind != "heading_relative")
     throw WeightFileError(r.file().path(), "", "metadata denoiser.trajectory = \"" + kind +
-                                                   "\": expected \"absolute\" or \"chunk_relative\"");
+                                                   "\": expected \"absolute\", \"chunk_relative\" or \"heading_relative\"");
   c.chunk_relative = true;
+  c.heading_relative = kind == "heading_relative";
   const std::string dims = r.meta_string("denoiser.relative_dims", "");
   std::size_t start = 0;
   while (start < dims.size()) {
@@ -91,6 +93,11 @@ void Denoiser::load_trajectory(const WeightReader& r, Denoiser& d) {
     d.relative_[dim] = 1.0f;
     start = end + 1;
   }
+  if (c.heading_relative && (c.dof != 6 || d.relative_[0] != 1 || d.relative_[2] != 1 || d.relative_[3] != 1 ||
+                             d.relative_[4] != 1 || d.relative_[5] != 1))
+    throw WeightFileError(r.file().path(), "", "metadata denoiser.trajectory = \"heading_relative\" needs denoiser.dof 6 "
+                                                   "and relative_dims 0,2,3,4,5 (1 optional), got dof " +
+                                                   std::to_string(c.dof) + " and \"" + dims + "\"");
   d.chunk_mean_ = r.matrix("chunk_mean", c.frames, c.dof);
   d.chunk_std_ = r.matrix("chunk_std", c.frames, c.dof);
   if (!d.chunk_mean_.allFinite())
@@ -113,6 +120,7 @@ RowMatrixF Denoiser::chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
   if (chunk.rows() != frames || chunk.cols() != dof || anchor.size() != dof)
     throw std::invalid_argument("Denoiser::chunk_to_world: chunk must be (" + std::to_string(frames) + ", " +
                                 std::to_string(dof) + ") and anchor (" + std::to_string(dof) + ")");
+  if (config_.heading_relative) return heading_chunk_to_world(chunk, anchor);
   RowMatrixF out(frames, dof);
   for (int i = 0; i < frames; ++i)
     for (int j = 0; j < dof; ++j) {
@@ -122,6 +130,28 @@ RowMatrixF Denoiser::chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
       }
       out(i, j) = (relative_[j] * anchor[j] + chunk(i, j) * chunk_std_(i, j)) + chunk_mean_(i, j);
     }
+  return out;
+}
+
+// The order of operations is the twin's (Denoiser.chunk_to_world in model/reference/unihm.py).
+RowMatrixF Denoiser::heading_chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
+                                            const Eigen::Ref<const Eigen::RowVectorXf>& anchor) const {
+  const Eigen::Vector3f anchor_rot(anchor[3], anchor[4], anchor[5]);
+  const float psi = heading_of(quaternion_from_rotvec(anchor_rot));
+  const float c = std::cos(psi), s = std::sin(psi);
+  const Eigen::Vector4f yaw(std::cos(0.5f * psi), 0.0f, std::sin(0.5f * psi), 0.0f);
+  RowMatrixF out(config_.frames, 6);
+  Eigen::Vector3f previous = anchor_rot;  // rotation vectors continue from the anchor's
+  for (int i = 0; i < config_.frames; ++i) {
+    float u[6];
+    for (int j = 0; j < 6; ++j) u[j] = chunk(i, j) * chunk_std_(i, j) + chunk_mean_(i, j);
+    out(i, 0) = anchor[0] + (c * u[0] + s * u[2]);
+    out(i, 1) = relative_[1] * anchor[1] + u[1];
+    out(i, 2) = anchor[2] + (c * u[2] - s * u[0]);
+    const Eigen::Vector3f rel(u[3], u[4], u[5]);
+    previous = nearest_equivalent_rotvec(rotvec_from_quaternion(quaternion_product(yaw, quaternion_from_rotvec(rel))), previous);
+    out.row(i).tail<3>() = previous.transpose();
+  }
   return out;
 }
 

@@ -13,6 +13,9 @@
 // (comma-separated dof indices) a motion chunk is each frame's offset from the previous chunk's last
 // frame (chunk 0: from waypoint 0), every dim normalised per (frame, dof) by chunk_mean / chunk_std
 // (frames, dof). A chunk then starts where the previous one ended, whatever the denoiser's error.
+// "heading_relative" (dof 6, relative dims 0, 2, 3, 4, 5 and optionally 1): the same, but the x, z
+// offsets are in the anchor's heading frame (turned by its yaw psi) and the orientation is the
+// rotation relative to that heading: world = R_y(psi) * rel; so the body travels the way it faces.
 // denoiser.token_condition = "1": a motion chunk is denoised from CME + E[token chosen for its step]
 // (the backbone's token embedding), so the trajectory follows the body pose it goes with.
 // denoiser.object_frame = "root" (dof 12; absent: "world"): the denoiser's space holds the object's
@@ -28,7 +31,8 @@ namespace unihm {
 
 struct DenoiserConfig {
   int dof = 6, frames = 8, width = 512, blocks = 5, cond_dim = 512, time_dim = 128;
-  bool chunk_relative = false;
+  bool chunk_relative = false;   // "chunk_relative" or "heading_relative": offsets from an anchor
+  bool heading_relative = false;  // offsets in the anchor's heading frame (dof 6; heading_frame.hpp)
   bool token_condition = false;  // a motion chunk's CME + E[its token] (denoiser.token_condition = 1)
   bool object_in_root_frame = false;  // denoiser.object_frame = root: dims 6-8 hold object - root
   bool previous_chunk = false;        // in_proj reads [x_t | previous chunk] (denoiser.previous_chunk = 1)
@@ -68,6 +72,8 @@ class Denoiser {
 
  private:
   static void load_trajectory(const WeightReader& reader, Denoiser& d);
+  RowMatrixF heading_chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
+                                    const Eigen::Ref<const Eigen::RowVectorXf>& anchor) const;
   // predict's residual stream w.h from w.in (and w.b: c = cond + time): layer by layer, or for 1-4
   // rows in one parallel region.
   void predict_layers(Eigen::Index rows, DenoiserWork& w) const;

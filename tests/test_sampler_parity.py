@@ -240,11 +240,13 @@ def relative(tmp_path_factory):
 
 
 @pytest.mark.parametrize("frames,guidance", [(70, None), (45, 1.0), (96, 4.0)])
-def test_chunk_relative_matches_twin(relative, frames, guidance):
-    model, sampler, _ = relative
+@pytest.mark.parametrize("kind", ["relative", "heading"])  # chunk_relative, heading_relative (below)
+def test_relative_trajectories_match_twin(request, kind, frames, guidance):
+    model, sampler, _ = request.getfixturevalue(kind)
     ref = model.sample("a person walks in a circle", frames=frames, seed=5, guidance=guidance)
     got = sampler.sample("a person walks in a circle", seed=5, frames=frames, guidance=guidance)
     compare(ref, got, 6)
+    assert sampler.config["metadata"]["denoiser.trajectory"] == {"relative": "chunk_relative", "heading": "heading_relative"}[kind]
 
 
 def test_chunk_relative_integrates_from_the_previous_chunk(relative, tmp_path):
@@ -377,3 +379,101 @@ def test_previous_chunk_is_read(relative, tmp_path):
     compare(twin.UniHM.from_file(str(blind)).sample("a person runs", frames=40, seed=3, waypoints=way, guidance=1.0), b, 6)
     np.testing.assert_array_equal(a["trajectory"][:8], b["trajectory"][:8])
     assert np.abs(a["trajectory"][8:] - b["trajectory"][8:]).max() > 1e-3
+
+
+# Heading-relative trajectories (denoiser.trajectory = heading_relative): a chunk's x, z offsets are in
+# its anchor's heading frame and its orientations are relative to that heading (model/heading_frame.hpp).
+HEAD = dict(SMALL, denoiser=dict(SMALL["denoiser"], trajectory="heading_relative", relative_dims=(0, 2, 3, 4, 5),
+                                 token_condition=True))
+
+
+@pytest.fixture(scope="module")
+def heading(tmp_path_factory):
+    path = tmp_path_factory.mktemp("sampler") / "heading.safetensors"
+    return write(HEAD, path, 17), ue.Sampler(str(path)), path
+
+
+
+def test_heading_relative_walks_where_it_faces(heading, tmp_path):
+    """With chunk_std ~0 a chunk is chunk_mean in its anchor's heading frame: 0.1 m forward per frame
+    (heading-frame z) and a turn of 0.05 rad per frame about +y. From waypoint 0 at the origin facing
+    +z, chunk k then faces psi_k = 0.4 k, every frame steps along (sin psi_k, cos psi_k) from the chunk's
+    anchor, and the rotation vector keeps growing past pi (continuous, as the training data)."""
+    from scipy.spatial.transform import Rotation
+    from reference.safetensors_io import load_file, save_file
+    _, _, path = heading
+    tensors, meta = load_file(str(path))
+    t = dict(tensors)
+    t["denoiser.chunk_std"] = np.full_like(tensors["denoiser.chunk_std"], 1e-7)
+    mean = np.zeros_like(tensors["denoiser.chunk_mean"])
+    i = np.arange(1, 9)
+    mean[:, 2] = 0.1 * i
+    mean[:, 1] = np.linspace(0.8, 0.9, 8)
+    mean[:, 4] = 0.05 * i
+    t["denoiser.chunk_mean"] = mean
+    walk = tmp_path / "walk.safetensors"
+    save_file(t, str(walk), meta)
+    frames, way = 96, np.zeros((4, 6), np.float32)
+    got = ue.Sampler(str(walk)).sample("a person walks", seed=2, frames=frames, waypoints=way)
+    compare(twin.UniHM.from_file(str(walk)).sample("a person walks", frames=frames, seed=2, waypoints=way), got, 6)
+    expected = np.zeros((frames, 6))
+    anchor = np.zeros(3)
+    for n in range(frames):
+        k, j = divmod(n, 8)
+        psi = 0.4 * k
+        expected[n, :3] = anchor + 0.1 * (j + 1) * np.array([np.sin(psi), 0.0, np.cos(psi)])
+        expected[n, 1] = mean[j, 1]
+        expected[n, 4] = psi + 0.05 * (j + 1)
+        if j == 7:
+            anchor = expected[n, :3] * [1, 0, 1]
+    traj = got["trajectory"]
+    np.testing.assert_allclose(traj, expected, atol=2e-4)
+    assert traj[-1, 4] > np.pi  # continuous past pi
+    # The heading of every frame (scipy) is the direction of the step from its chunk's anchor.
+    fwd = Rotation.from_rotvec(traj[:, 3:6].astype(np.float64)).apply([0.0, 0.0, 1.0])
+    steps = np.diff(traj[:, [0, 2]], axis=0)
+    inside = (np.arange(1, frames) % 8) != 0
+    cos = np.sum(fwd[:-1][inside][:, [0, 2]] * steps[inside], axis=1) / np.linalg.norm(steps[inside], axis=1)
+    assert cos.min() > np.cos(0.4)
+
+
+def test_heading_relative_needs_its_dims(heading, tmp_path):
+    from reference.safetensors_io import load_file, save_file
+    _, _, path = heading
+    tensors, meta = load_file(str(path))
+    bad = tmp_path / "bad.safetensors"
+    save_file(tensors, str(bad), dict(meta, **{"denoiser.relative_dims": "0,2,3"}))
+    with pytest.raises(Exception, match='heading_relative" needs denoiser.dof 6'):
+        ue.Sampler(str(bad))
+    with pytest.raises(ValueError, match="heading_relative needs dof 6"):
+        twin.Denoiser(24, dof=12, trajectory="heading_relative", relative_dims=(0, 2, 3, 4, 5))
+
+
+def test_heading_frame_against_scipy():
+    """The twin's rotation helpers (the C++'s expressions) against scipy's Rotation, and the training
+    targets (world_to_chunk) decoding back to their world chunks (chunk_to_world)."""
+    from scipy.spatial.transform import Rotation
+    g = np.random.default_rng(21)
+    a, b = g.normal(0, 1.2, (200, 3)), g.normal(0, 1.2, (200, 3))
+    qa = twin.quaternion_from_rotvec(torch.tensor(a, dtype=torch.float32))
+    qb = twin.quaternion_from_rotvec(torch.tensor(b, dtype=torch.float32))
+    prod = twin.rotvec_from_quaternion(twin.quaternion_product(qa, qb)).numpy()
+    want = (Rotation.from_rotvec(a) * Rotation.from_rotvec(b)).as_rotvec()
+    np.testing.assert_allclose(Rotation.from_rotvec(prod).as_matrix(), Rotation.from_rotvec(want).as_matrix(), atol=2e-6)
+    fwd = Rotation.from_rotvec(a).apply([0.0, 0.0, 1.0])
+    # atan2's float error grows as the forward axis nears vertical: 1e-6 over its horizontal length
+    dpsi = np.angle(np.exp(1j * (twin.heading_of(qa).numpy() - np.arctan2(fwd[:, 0], fwd[:, 2]))))
+    assert np.all(np.abs(dpsi) * np.hypot(fwd[:, 0], fwd[:, 2]) < 1e-6)
+    dn = twin.Denoiser(24, dof=6, trajectory="heading_relative", relative_dims=(0, 2, 3, 4, 5))
+    with torch.no_grad():
+        dn.chunk_mean.copy_(torch.tensor(g.normal(0, 0.1, (8, 6)), dtype=torch.float32))
+        dn.chunk_std.copy_(torch.tensor(0.2 + g.random((8, 6)), dtype=torch.float32))
+    trans = np.cumsum(g.normal(0, 0.05, (9, 3)), axis=0)
+    rot = twin.rotvec_from_quaternion(twin.quaternion_from_rotvec(torch.tensor(
+        np.cumsum(g.normal(0, 0.1, (9, 3)), axis=0) + [0.0, 2.9, 0.0], dtype=torch.float32))).numpy()
+    world = torch.tensor(np.concatenate([trans, rot], 1), dtype=torch.float32)
+    target = dn.world_to_chunk(world[1:], world[:1])
+    back = dn.chunk_to_world(target, world[0]).numpy()
+    np.testing.assert_allclose(back[:, :3], world[1:, :3].numpy(), atol=1e-5)
+    np.testing.assert_allclose(Rotation.from_rotvec(back[:, 3:]).as_matrix(),
+                               Rotation.from_rotvec(world[1:, 3:].numpy()).as_matrix(), atol=1e-5)

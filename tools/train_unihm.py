@@ -119,9 +119,12 @@ def parse_args(argv=None):
                    help="x0 MSE weight against the token cross-entropy (the trajectory is the harder part)")
     p.add_argument("--input-noise", type=float, default=0.0,
                    help="std of the noise on the backbone's trajectory inputs in training (normalised units)")
-    p.add_argument("--trajectory", choices=("absolute", "chunk_relative"), default="chunk_relative",
+    p.add_argument("--trajectory", choices=("absolute", "chunk_relative", "heading_relative"), default="chunk_relative",
                    help="the denoiser's motion chunks: absolute (normalised trajectory, the checkpoints before "
-                        "2026-12-20) or offsets from the previous chunk's last frame on --relative-dims")
+                        "2026-12-20), offsets from the previous chunk's last frame on --relative-dims, or those "
+                        "offsets in that frame's heading frame with orientations relative to its heading (t2m)")
+    p.add_argument("--vae-from", default=None,
+                   help="take the LFQ-VAE from this UniHM file instead of training it (phase 1 skipped)")
     p.add_argument("--relative-dims", default="0,2,3,4,5",
                    help="trajectory dims that are chunk-relative: root x, z and orientation; the root height "
                         "(1) stays absolute so it cannot drift below the floor")
@@ -478,13 +481,15 @@ def denoiser_targets(np, denoiser, tr, K, fpt):
 
 
 def chunk_statistics(np, denoiser, trajs, K_of, fpt):
-    """chunk_mean / chunk_std (fpt, dof) of the training motions' chunks: offsets from the anchor on
-    the relative dims, absolute values elsewhere (std floored at 1 mm / 1 mrad)."""
-    mask = denoiser.rel_mask.numpy()
+    """chunk_mean / chunk_std (fpt, dof) of the training motions' chunks in the denoiser's
+    parametrisation (Denoiser.world_to_offsets: offsets from the anchor on the relative dims, in its
+    heading frame for heading_relative; absolute values elsewhere), std floored at 1 mm / 1 mrad."""
+    import torch
     rows = []
     for tr, K in zip(trajs, K_of):
         ch, anchor = world_chunks(np, tr, K, fpt)
-        rows.append(ch - mask * anchor[:, None, :])
+        with torch.no_grad():
+            rows.append(denoiser.world_to_offsets(torch.from_numpy(ch), torch.from_numpy(anchor)[:, None, :]).numpy())
     x = np.concatenate(rows, 0).astype(np.float64)
     return x.mean(0).astype(np.float32), np.maximum(x.std(0), 1e-3).astype(np.float32)
 
@@ -816,7 +821,14 @@ def main():
 
 def train_both(np, torch, F, u, lfq, data, args, rng):
     """Phase 1, tokens, phase 2, the record and the export."""
-    vae, vae_time = train_vae(np, torch, lfq, data, args, rng, u)
+    if args.vae_from:
+        from reference.safetensors_io import load_file
+        tensors, meta = load_file(args.vae_from)
+        vae, vae_time = lfq.LfqVae.from_tensors(tensors, meta, prefix="vae."), 0.0
+        vae.eval()
+        print(f"VAE from {args.vae_from} (phase 1 skipped)", flush=True)
+    else:
+        vae, vae_time = train_vae(np, torch, lfq, data, args, rng, u)
     t0 = time.time()
     train_tok, _ = vae_roundtrip(np, torch, vae, data.train["pose"])
     test_tok, test_dec = vae_roundtrip(np, torch, vae, data.test["pose"])

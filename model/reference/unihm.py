@@ -188,7 +188,57 @@ class DenoiserBlock(nn.Module):
         return h + self.fc2(F.silu(self.fc1(self.ln(h) + c)))
 
 
-TRAJECTORIES = ("absolute", "chunk_relative")
+TRAJECTORIES = ("absolute", "chunk_relative", "heading_relative")
+
+
+# Rotation vectors through unit quaternions (w, x, y, z), float32, the expressions of
+# model/heading_frame.cpp in the same order (the heading_relative parametrisation).
+def quaternion_from_rotvec(v):
+    angle = torch.linalg.vector_norm(v, dim=-1, keepdim=True)
+    half = 0.5 * angle
+    k = torch.where(angle > 0, torch.sin(half) / torch.where(angle > 0, angle, torch.ones_like(angle)),
+                    torch.full_like(angle, 0.5))
+    return torch.cat([torch.cos(half), v * k], dim=-1)
+
+
+def rotvec_from_quaternion(q):
+    q = torch.where(q[..., :1] < 0, -q, q)  # the angle in [0, pi]
+    u = q[..., 1:]
+    s = torch.linalg.vector_norm(u, dim=-1, keepdim=True)
+    safe = torch.where(s > 0, s, torch.ones_like(s))
+    k = torch.where(s > 0, 2.0 * torch.atan2(s, q[..., :1]) / safe, torch.full_like(s, 2.0))
+    return u * k
+
+
+def quaternion_product(a, b):
+    """Hamilton product a * b (b applied first)."""
+    aw, ax, ay, az = a.unbind(-1)
+    bw, bx, by, bz = b.unbind(-1)
+    return torch.stack([aw * bw - ax * bx - ay * by - az * bz,
+                        aw * bx + ax * bw + ay * bz - az * by,
+                        aw * by - ax * bz + ay * bw + az * bx,
+                        aw * bz + ax * by - ay * bx + az * bw], dim=-1)
+
+
+def heading_of(q):
+    """psi = atan2(f_x, f_z) of the forward axis f = R (0, 0, 1)."""
+    w, x, y, z = q.unbind(-1)
+    return torch.atan2(2.0 * (x * z + w * y), 1.0 - 2.0 * (x * x + y * y))
+
+
+def nearest_equivalent_rotvec(v, ref):
+    """v + 2 pi k v / |v| (k in -2..2, the same rotation) nearest to ref; one vector (3,)."""
+    angle = float(torch.linalg.vector_norm(v))
+    if not angle > 1e-6:
+        return v
+    turn = v * (6.2831853 / torch.linalg.vector_norm(v))
+    best, best_d = v, float(((v - ref) ** 2).sum())
+    for k in (-2, -1, 1, 2):
+        c = v + float(k) * turn
+        d = float(((c - ref) ** 2).sum())
+        if d < best_d:
+            best, best_d = c, d
+    return best
 
 
 class Denoiser(nn.Module):
@@ -214,6 +264,8 @@ class Denoiser(nn.Module):
         self.token_condition = bool(token_condition)
         if trajectory not in TRAJECTORIES:
             raise ValueError(f"denoiser.trajectory {trajectory!r}: expected one of {TRAJECTORIES}")
+        if trajectory == "heading_relative" and (dof != 6 or not {0, 2, 3, 4, 5} <= set(int(d) for d in relative_dims)):
+            raise ValueError("denoiser.trajectory heading_relative needs dof 6 and relative_dims 0,2,3,4,5 (1 optional)")
         self.cfg = dict(dof=dof, frames=frames, width=width, blocks=blocks, time_dim=time_dim)
         self.trajectory, self.relative_dims = trajectory, tuple(sorted(int(d) for d in relative_dims))
         if any(d < 0 or d >= dof for d in self.relative_dims):
@@ -228,7 +280,7 @@ class Denoiser(nn.Module):
         self.out_proj = nn.Linear(width, chunk)
         self.register_buffer("traj_mean", torch.zeros(dof))
         self.register_buffer("traj_std", torch.ones(dof))
-        if trajectory == "chunk_relative":
+        if trajectory != "absolute":
             self.register_buffer("chunk_mean", torch.zeros(frames, dof))
             self.register_buffer("chunk_std", torch.ones(frames, dof))
         mask = torch.zeros(dof)
@@ -277,12 +329,52 @@ class Denoiser(nn.Module):
         trajectory at the previous chunk's last frame (chunk 0: waypoint 0)."""
         if self.trajectory == "absolute":
             return out * self.traj_std + self.traj_mean
+        if self.trajectory == "heading_relative":
+            return self.heading_chunk_to_world(out, anchor)
         return (self.rel_mask * anchor + out * self.chunk_std) + self.chunk_mean
+
+    def heading_chunk_to_world(self, out, anchor):
+        """heading_relative: x, z offsets turned by the anchor's heading psi, orientations R_y(psi) rel,
+        made continuous from the anchor's rotation vector (model/heading_frame.cpp)."""
+        u = out * self.chunk_std + self.chunk_mean
+        anchor_rot = anchor[3:6]
+        psi = heading_of(quaternion_from_rotvec(anchor_rot))
+        c, s = torch.cos(psi), torch.sin(psi)
+        zero = torch.zeros_like(psi)
+        yaw = torch.stack([torch.cos(0.5 * psi), zero, torch.sin(0.5 * psi), zero])
+        x = anchor[0] + (c * u[:, 0] + s * u[:, 2])
+        y = self.rel_mask[1] * anchor[1] + u[:, 1]
+        z = anchor[2] + (c * u[:, 2] - s * u[:, 0])
+        rots = rotvec_from_quaternion(quaternion_product(yaw.expand(u.shape[0], 4), quaternion_from_rotvec(u[:, 3:6])))
+        previous, cont = anchor_rot, []
+        for i in range(u.shape[0]):
+            previous = nearest_equivalent_rotvec(rots[i], previous)
+            cont.append(previous)
+        return torch.cat([torch.stack([x, y, z], dim=-1), torch.stack(cont)], dim=-1)
+
+    def world_to_offsets(self, world, anchor):
+        """World chunks (..., frames, dof) and their anchors (..., 1, dof) -> the parametrised values
+        before the per-(frame, dof) normalisation (the statistics' input)."""
+        if self.trajectory == "chunk_relative":
+            return world - self.rel_mask * anchor
+        if self.trajectory != "heading_relative":
+            raise ValueError("world_to_offsets: only for relative trajectories")
+        psi = heading_of(quaternion_from_rotvec(anchor[..., 3:6]))
+        c, s = torch.cos(psi), torch.sin(psi)
+        dx, dz = world[..., 0] - anchor[..., 0], world[..., 2] - anchor[..., 2]
+        zero = torch.zeros_like(psi)
+        inverse_yaw = torch.stack([torch.cos(0.5 * psi), zero, -torch.sin(0.5 * psi), zero], dim=-1)
+        rel = rotvec_from_quaternion(quaternion_product(inverse_yaw.expand(*world.shape[:-1], 4),
+                                                        quaternion_from_rotvec(world[..., 3:6])))
+        y = world[..., 1] - self.rel_mask[1] * anchor[..., 1]
+        return torch.cat([torch.stack([c * dx - s * dz, y, s * dx + c * dz], dim=-1), rel], dim=-1)
 
     def world_to_chunk(self, world, anchor):
         """The inverse of chunk_to_world: the denoiser's training target for a world chunk."""
         if self.trajectory == "absolute":
             return (world - self.traj_mean) / self.traj_std
+        if self.trajectory == "heading_relative":
+            return (self.world_to_offsets(world, anchor) - self.chunk_mean) / self.chunk_std
         return (world - self.rel_mask * anchor - self.chunk_mean) / self.chunk_std
 
     def time_embedding(self, t):
