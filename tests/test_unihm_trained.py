@@ -358,8 +358,9 @@ def _check_motion_stats(ours, gt, bounds):
 # sampler" gives the demo's values): root step mean / p99 as relative distance to ground truth's,
 # the largest step across a chunk boundary in units of ground truth's step p99, the fraction of frames
 # with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured
-# (t2m and hoi: the files with the VAE's forward-kinematics terms, 2026-12-20):
-#   t2m   (128 prompts): -10.7% / -10.5%, 1.72, 0.013, -0.264 m, 1.47x
+# (hoi: the file with the VAE's forward-kinematics terms, 2026-12-20; t2m: the heading-relative file,
+# 2026-12-23, which also has them):
+#   t2m   (128 prompts): -5.8% / -12.7%, 0.98, 0.010, -0.227 m, 1.41x
 #   hoi   (40):          +2.3% / -12.1%, 1.10, 0.022, -0.045 m, 10.4x
 #   scene (40):          +0.6% / +3.4%, 1.59, 0.056, -0.079 m, 5.4x
 # t2m's boundary and foot-sliding bounds are the issue's targets (2x); the feet below the floor now
@@ -393,11 +394,13 @@ def test_scene_root_steps_and_feet(scene_samples, scene_bench):
 
 
 def test_committed_files_record_their_trajectory_parametrisation():
-    """The three files are chunk-relative with the token condition; the HOI file keeps the object in the
-    root's frame; each has its training log and learning curves beside it."""
-    for path, frame in ((WEIGHTS, None), (HOI_WEIGHTS, "root"), (SCENE_WEIGHTS, None)):
+    """The t2m file is heading-relative, the HOI and scene files chunk-relative, all with the token
+    condition; the HOI file keeps the object in the root's frame; each has its training log and
+    learning curves beside it."""
+    for path, frame, kind in ((WEIGHTS, None, "heading_relative"), (HOI_WEIGHTS, "root", "chunk_relative"),
+                              (SCENE_WEIGHTS, None, "chunk_relative")):
         meta = unihm_eval.Sampler(path).config["metadata"]
-        assert meta["denoiser.trajectory"] == "chunk_relative" and meta["denoiser.token_condition"] == "1", path
+        assert meta["denoiser.trajectory"] == kind and meta["denoiser.token_condition"] == "1", path
         assert meta.get("denoiser.object_frame") == frame, path
         stem = path.name.split(".")[0]
         log = path.parent / "logs" / f"{stem}.log"
