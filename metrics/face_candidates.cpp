@@ -49,10 +49,9 @@ void TriangleSoup::offsets(const Eigen::Vector3d& p, const unsigned* faces, std:
     const int m = static_cast<int>(std::min<std::size_t>(W, count - s));
     unsigned bad = 0;
 #if defined(__AVX512F__)
-    // Gathered straight from the soup: writing lanes to memory and reloading them as vectors
-    // stalls on store forwarding.
-    // The indices go into a register from scalar loads: eight int stores reloaded as one vector
-    // would stall on store forwarding (a fifth of this function's time).
+    // Gathered straight from the soup, the indices built in a register from scalar loads: lanes or
+    // indices stored to memory and reloaded as one vector stall on store forwarding (the index
+    // array alone cost 1.33 s -> 1.17 s on bench_sdf_vs_open3d.py's chair case).
     auto face9 = [&](int j) { return 9 * static_cast<int>(faces[s + std::min(j, m - 1)]); };  // short batches repeat
     const __m256i base = _mm256_setr_epi32(face9(0), face9(1), face9(2), face9(3), face9(4), face9(5), face9(6), face9(7));
     const double* v = xyz_.data();

@@ -82,5 +82,23 @@ def test_refuses_sets_of_another_benchmark(sets):
     out = subprocess.run([sys.executable, str(ROOT / "tools" / "decompose_unihm_fid.py"), "--build-dir",
                           os.environ.get("UNIHM_BUILD_DIR", str(ROOT / "build")), "--benchmark-seed", str(SEED + 1),
                           "--train", str(TRAIN), "--test", str(TEST), str(sets)], capture_output=True, text=True)
-    assert out.returncode != 0
+    assert out.returncode == 2
     assert "is not the test split" in out.stderr
+
+
+def test_refuses_missing_and_broken_sets(sets, tmp_path):
+    """A sample set without SMPL parameters, and a truncated file: exit 2, file and key named."""
+    import shutil
+    truth = np.load(sets / "unihm_builtin.npz")
+    (tmp_path / "plain").mkdir()
+    shutil.copy(sets / "test.npz", tmp_path / "plain" / "test.npz")
+    unihm_eval.save_motion_set(tmp_path / "plain" / "unihm_builtin.npz", truth["joints"], truth["lengths"],
+                               float(truth["fps"]), truth["texts"])
+    out = run(tmp_path / "plain")
+    assert out.returncode == 2 and "unihm_builtin.npz: key 'root_orient' is missing" in out.stderr, out.stderr
+    (tmp_path / "cut").mkdir()
+    shutil.copy(sets / "test.npz", tmp_path / "cut" / "test.npz")
+    data = (sets / "unihm_builtin.npz").read_bytes()
+    (tmp_path / "cut" / "unihm_builtin.npz").write_bytes(data[: len(data) // 2])
+    out = run(tmp_path / "cut")
+    assert out.returncode == 2 and "unihm_builtin.npz" in out.stderr and "Traceback" not in out.stderr, out.stderr

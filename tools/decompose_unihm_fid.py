@@ -35,20 +35,29 @@ def parse_args():
     return p.parse_args()
 
 
+def fail(message):
+    print(f"decompose_unihm_fid: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
 def load(np, u, args):
     folder = pathlib.Path(args.sets)
-    gt = u.load_motion_set(str(folder / "test.npz"))
-    gen = u.load_motion_set(str(folder / "unihm_builtin.npz"))
+    try:
+        gt = u.load_motion_set(str(folder / "test.npz"))
+        gen = u.load_motion_set(str(folder / "unihm_builtin.npz"))
+    except (u.InputError, OSError) as e:
+        fail(str(e))
+    for key in ("root_orient", "body_pose", "root_trans"):
+        if key not in gen:
+            fail(f"{folder / 'unihm_builtin.npz'}: key '{key}' is missing (no SMPL parameters; export with demo --export)")
     truth = u.make_synthetic_smpl_set(train_motions=args.train, test_motions=args.test, seed=args.benchmark_seed)["test"]
     T = gt["joints"].shape[1]
     if truth["joints"].shape[0] != gt["joints"].shape[0] or \
             not np.array_equal(truth["joints"][:, :T], gt["joints"]):
-        sys.exit(f"decompose_unihm_fid: {folder / 'test.npz'} is not the test split of --benchmark-seed "
+        fail(f"{folder / 'test.npz'} is not the test split of --benchmark-seed "
                  f"{args.benchmark_seed} --train {args.train} --test {args.test}")
-    if "root_orient" not in gen:
-        sys.exit(f"decompose_unihm_fid: {folder / 'unihm_builtin.npz'} has no SMPL parameters")
     if not np.array_equal(gen["lengths"], gt["lengths"]):
-        sys.exit("decompose_unihm_fid: the sample set's lengths differ from the ground truth's")
+        fail(f"{folder / 'unihm_builtin.npz'}: key 'lengths' differs from the ground truth's")
     return gt, gen, truth
 
 

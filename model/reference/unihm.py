@@ -373,9 +373,7 @@ class Denoiser(nn.Module):
         """The inverse of chunk_to_world: the denoiser's training target for a world chunk."""
         if self.trajectory == "absolute":
             return (world - self.traj_mean) / self.traj_std
-        if self.trajectory == "heading_relative":
-            return (self.world_to_offsets(world, anchor) - self.chunk_mean) / self.chunk_std
-        return (world - self.rel_mask * anchor - self.chunk_mean) / self.chunk_std
+        return (self.world_to_offsets(world, anchor) - self.chunk_mean) / self.chunk_std
 
     def time_embedding(self, t):
         return self.time_fc2(F.silu(self.time_fc1(sinusoidal_embedding(t, self.cfg["time_dim"]))))
