@@ -92,7 +92,7 @@ SampleOptions make_options(std::uint64_t seed, std::optional<float> guidance, bo
   return o;
 }
 
-std::vector<SampleResult> run(const Sampler& s, Inputs& in, const SampleOptions& opt) {
+std::vector<SampleResult> run(const Sampler& s, Inputs& in, const SampleOptions& opt, bool floor) {
   py::gil_scoped_release release;
   // The scene grid is encoded once for every text.
   if (in.has_scene) {
@@ -100,7 +100,9 @@ std::vector<SampleResult> run(const Sampler& s, Inputs& in, const SampleOptions&
     const Eigen::RowVectorXf lat = s.model().scene->encode(in.scene.view());
     for (auto& r : in.requests) r.scene_latent = lat;
   }
-  return s.sample_many(in.requests, opt);
+  std::vector<SampleResult> res = s.sample_many(in.requests, opt);
+  if (floor) place_on_floor(res, s.model());
+  return res;
 }
 
 // (N, rows, cols) float32 of per-sample matrices (all the same shape); without N for a single text.
@@ -178,6 +180,7 @@ py::dict config_dict(const Sampler& s) {
   c["fps"] = m.settings.fps;
   c["max_frames"] = m.settings.max_frames;
   c["guidance_scale"] = m.settings.guidance_scale;
+  c["floor_height"] = m.settings.floor_height ? py::object(py::float_(*m.settings.floor_height)) : py::object(py::none());
   c["ddim_steps"] = m.settings.ddim.steps;
   c["has_scene"] = m.scene.has_value();
   c["has_object"] = m.object.has_value();
@@ -191,7 +194,8 @@ py::dict config_dict(const Sampler& s) {
 py::dict sample_motion_set_impl(const Sampler& s, const py::object& texts, std::uint64_t seed, int frames,
                                 std::optional<float> guidance, const py::object& waypoints,
                                 const py::object& object_points, const py::object& scene, bool greedy, int top_k,
-                                float temperature, const std::string& object_name, const std::string& scene_name) {
+                                float temperature, const std::string& object_name, const std::string& scene_name,
+                                bool floor) {
   Inputs in = make_inputs(texts, frames, waypoints, object_points, scene);
   const SampleOptions opt = make_options(seed, guidance, greedy, top_k, temperature);
   SampledSetInfo info;
@@ -199,7 +203,7 @@ py::dict sample_motion_set_impl(const Sampler& s, const py::object& texts, std::
   if (!scene.is_none()) info.scene_name = scene_name.empty() ? "scene" : scene_name;
   MotionSet set;
   {
-    const std::vector<SampleResult> res = run(s, in, opt);
+    const std::vector<SampleResult> res = run(s, in, opt, floor);
     py::gil_scoped_release release;
     set = motion_set_from_samples(res, in.texts, s.model(), info);
   }
@@ -211,7 +215,9 @@ const char* kSampleDoc =
     "frames per motion; guidance: classifier-free guidance scale (None: the checkpoint's); waypoints: "
     "(W, dof) shared or (N, W, dof) per text, W = ceil(frames / fps), world units (guided: the returned "
     "waypoints equal them); object_points (P, 3) object surface points in its rest frame; scene: 3-D "
-    "occupancy array; greedy=True argmax tokens, else seeded top-k (0 = all) at `temperature`. "
+    "occupancy array; greedy=True argmax tokens, else seeded top-k (0 = all) at `temperature`; floor=True: "
+    "with the checkpoint's sampler.floor_height, frames whose lowest joint is below it are lifted onto it "
+    "(root_trans y, and object_trans y with it; floor=False keeps the denoiser's height). "
     "Returns a dict: tokens int64 (K,), waypoints (W, dof), trajectory (T, dof), root_trans (T, 3), "
     "root_orient (T, 3), body_pose (T, 63), [object_trans (T, 3), object_rot (T, 3) axis-angle for dof-12 "
     "checkpoints], joints (T, 22, 3) by SMPL forward kinematics, timing_ms {text, conditions, backbone, "
@@ -233,25 +239,28 @@ void bind_sampler(py::module_& m) {
           "sample",
           [](const Sampler& s, const py::object& texts, std::uint64_t seed, int frames, std::optional<float> guidance,
              const py::object& waypoints, const py::object& object_points, const py::object& scene, bool greedy,
-             int top_k, float temperature) {
+             int top_k, float temperature, bool floor) {
             Inputs in = make_inputs(texts, frames, waypoints, object_points, scene);
-            const std::vector<SampleResult> res = run(s, in, make_options(seed, guidance, greedy, top_k, temperature));
+            const std::vector<SampleResult> res =
+                run(s, in, make_options(seed, guidance, greedy, top_k, temperature), floor);
             return result_dict(res, in.single, s.model());
           },
           py::arg("texts"), py::arg("seed") = 0, py::arg("frames") = 196, py::arg("guidance") = py::none(),
           py::arg("waypoints") = py::none(), py::arg("object_points") = py::none(), py::arg("scene") = py::none(),
-          py::arg("greedy") = true, py::arg("top_k") = 0, py::arg("temperature") = 1.0f, kSampleDoc)
+          py::arg("greedy") = true, py::arg("top_k") = 0, py::arg("temperature") = 1.0f, py::arg("floor") = true,
+          kSampleDoc)
       .def("sample_motion_set", &sample_motion_set_impl, py::arg("texts"), py::arg("seed") = 0, py::arg("frames") = 196,
            py::arg("guidance") = py::none(), py::arg("waypoints") = py::none(), py::arg("object_points") = py::none(),
            py::arg("scene") = py::none(), py::arg("greedy") = true, py::arg("top_k") = 0,
            py::arg("temperature") = 1.0f, py::arg("object_name") = "", py::arg("scene_name") = "",
+           py::arg("floor") = true,
            "Sample as .sample does and return a motion set dict (as load_motion_set returns; "
            "save_motion_set(path, **d) writes it).");
   m.def("sample_motion_set", &sample_motion_set_impl, py::arg("sampler"), py::arg("texts"), py::arg("seed") = 0,
         py::arg("frames") = 196, py::arg("guidance") = py::none(), py::arg("waypoints") = py::none(),
         py::arg("object_points") = py::none(), py::arg("scene") = py::none(), py::arg("greedy") = true,
         py::arg("top_k") = 0, py::arg("temperature") = 1.0f, py::arg("object_name") = "", py::arg("scene_name") = "",
-        "sampler.sample_motion_set(...) as a function.");
+        py::arg("floor") = true, "sampler.sample_motion_set(...) as a function.");
   m.def(
       "sampler_noise",
       [](std::uint64_t seed, std::uint64_t sample, std::uint32_t purpose, std::uint32_t index, int n) {

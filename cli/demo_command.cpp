@@ -41,7 +41,9 @@ MotionSet sample_builtin_unihm(const Sampler& sampler, const MotionSet& prompts,
   }
   SampleOptions options;
   options.seed = seed;
-  MotionSet set = motion_set_from_samples(sampler.sample_many(requests, options), texts, sampler.model());
+  std::vector<SampleResult> samples = sampler.sample_many(requests, options);
+  place_on_floor(samples, sampler.model());
+  MotionSet set = motion_set_from_samples(samples, texts, sampler.model());
   set.texts = prompts.texts;
   set.texts_flat = prompts.texts_flat;
   set.group = prompts.group;

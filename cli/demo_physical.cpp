@@ -58,7 +58,9 @@ MotionSet sample_rows(const Sampler& sampler, const MotionSet& test, std::vector
   }
   SampleOptions options;
   options.seed = seed;
-  MotionSet set = motion_set_from_samples(sampler.sample_many(requests, options), texts, sampler.model(), info);
+  std::vector<SampleResult> samples = sampler.sample_many(requests, options);
+  place_on_floor(samples, sampler.model());
+  MotionSet set = motion_set_from_samples(samples, texts, sampler.model(), info);
   set.extras[name_key] = test.extras.at(name_key);  // each motion's own object / room
   set.texts = test.texts;
   set.texts_flat = test.texts_flat;

@@ -30,7 +30,7 @@ struct SampleCliOptions {
   std::uint64_t seed = 0;
   int frames = 0, top_k = 0, threads = 0, repeats = 1;
   std::optional<float> guidance, temperature;
-  bool greedy = false, top_k_given = false;
+  bool greedy = false, top_k_given = false, no_floor = false;
 };
 
 std::vector<SampleRequest> build_requests(const SampleCliOptions& o, const Sampler& sampler,
@@ -142,6 +142,7 @@ int run_sample(const SampleCliOptions& o) {
     for (auto& x : r) results.push_back(std::move(x));
     bar.update(static_cast<int>(results.size()), static_cast<int>(reqs.size()), "sampling");
   }
+  if (!o.no_floor) place_on_floor(results, m);
   std::vector<std::string> texts;
   for (const auto& p : prompts) texts.push_back(p.text);
   MotionSet set = motion_set_from_samples(results, texts, m, info);
@@ -200,6 +201,9 @@ void add_sample_command(CLI::App& app, Action& action) {
   cmd->add_option("--temperature", o->temperature, "temperature of seeded token sampling");
   cmd->add_option("--bpe", o->bpe, "CLIP BPE merges file (checkpoints with a CLIP text encoder)");
   cmd->add_option("--threads", o->threads, "OpenMP threads (default: all cores)");
+  cmd->add_flag("--no-floor", o->no_floor,
+                "keep the denoiser's root height as sampled (by default a checkpoint with sampler.floor_height "
+                "lifts frames whose lowest joint is below that floor onto it; the built-in t2m file has y = 0)");
   cmd->callback([o, &action] { action = [o] { return run_sample(*o); }; });
 }
 

@@ -160,6 +160,21 @@ std::vector<float> sample_joints(const SampleResult& s, const UniHMModel& model)
   return out;
 }
 
+void place_on_floor(std::vector<SampleResult>& samples, const UniHMModel& model) {
+  if (!model.settings.floor_height) return;
+  const float floor = *model.settings.floor_height;
+  for (SampleResult& s : samples) {
+    const std::vector<float> joints = sample_joints(s, model);
+    for (int f = 0; f < s.frames; ++f) {
+      float lowest = joints[static_cast<std::size_t>(f) * 66 + 1];
+      for (int j = 1; j < 22; ++j) lowest = std::min(lowest, joints[static_cast<std::size_t>(f * 66 + 3 * j + 1)]);
+      if (lowest >= floor) continue;
+      s.trajectory(f, 1) += floor - lowest;
+      if (model.dof() == 12) s.trajectory(f, 7) += floor - lowest;
+    }
+  }
+}
+
 namespace {
 
 // (N, T, cols) float32 from per-sample (frames, cols) blocks, padded with each sample's last frame.

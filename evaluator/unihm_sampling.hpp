@@ -10,6 +10,8 @@
 //                  `count` surface points, area-weighted, deterministic in the seed (below).
 //   scene          a 3-D occupancy .npy (bool / uint8 / integers, nonzero = occupied, [ix][iy][iz]); the
 //                  encoder needs the voxels only, so no extent sidecar is required.
+// Floor        with sampler.floor_height in the checkpoint, place_on_floor (below) runs on the samples
+//               before they become a set (CLI `sample` and `demo`, Python Sampler.sample: floor=True).
 // The motion set: joints from SMPL forward kinematics (evaluator/features/humanml3d.hpp) on the sampled
 // root_trans / root_orient / body_pose with the checkpoint's sampler.rest_joints (or the SMPL neutral
 // skeleton); root_trans, root_orient, body_pose extras; object_name / object_trans / object_rot (3x3)
@@ -68,5 +70,12 @@ MotionSet motion_set_from_samples(const std::vector<SampleResult>& samples, cons
 
 // (frames, 22, 3) joints of one sample by SMPL FK with the model's rest skeleton.
 std::vector<float> sample_joints(const SampleResult& sample, const UniHMModel& model);
+
+// The checkpoint's floor (sampler.floor_height; nothing happens without it): a frame whose lowest joint
+// (FK above) is below the floor is raised by exactly that depth (root_trans y, and object_trans y for
+// dof-12 chunks, so the hand-object geometry stays); other frames are untouched. Continuous in the
+// frame since the lift is max(0, floor - lowest). Why: the denoiser's root height is absolute and does
+// not see the decoded pose, so squats and sits sank through the floor (model/README.md item 13).
+void place_on_floor(std::vector<SampleResult>& samples, const UniHMModel& model);
 
 }  // namespace unihm

@@ -68,6 +68,8 @@ SamplerSettings read_settings(const WeightReader& r) {
       throw WeightFileError(file, "", "metadata 'sampler.rest_joints' has " + std::to_string(s.rest_joints.size()) +
                                           " values, expected 66 (22 joints x 3)");
   }
+  if (!r.meta_string("sampler.floor_height", "").empty())
+    s.floor_height = static_cast<float>(meta_double(r, "sampler.floor_height", 0.0));
   try {
     DdimSchedule check(s.ddim);
   } catch (const std::invalid_argument& e) {

@@ -7,7 +7,8 @@
 // Sampler metadata (defaults when absent): sampler.fps (30), sampler.ddim_steps (20),
 // sampler.train_steps (1000), sampler.steps_offset (1), sampler.beta_start (0.00085),
 // sampler.beta_end (0.012), sampler.guidance_scale (2.5), sampler.max_frames (300),
-// sampler.rest_joints (66 comma-separated floats, optional). unihm.format must be "1" when present.
+// sampler.rest_joints (66 comma-separated floats, optional), sampler.floor_height (metres on y,
+// optional: the evaluator lifts sampled bodies onto it). unihm.format must be "1" when present.
 #include <map>
 #include <memory>
 #include <optional>
@@ -30,6 +31,7 @@ struct SamplerSettings {
   float guidance_scale = 2.5f;  // classifier-free guidance on text
   DdimConfig ddim;
   std::vector<float> rest_joints;  // 66 values or empty (FK then uses the SMPL neutral skeleton)
+  std::optional<float> floor_height;  // y of the floor no joint may go below (evaluator/unihm_sampling.hpp)
 };
 
 struct UniHMModel {

@@ -348,7 +348,7 @@ def _check_motion_stats(ours, gt, bounds):
     assert abs(ours["step_mean"] / gt["step_mean"] - 1) < bounds["step_mean"], "root step mean"
     assert abs(ours["step_p99"] / gt["step_p99"] - 1) < bounds["step_p99"], "root step p99"
     assert ours["boundary_max"] < bounds["boundary_max"] * gt["step_p99"], "largest step across a chunk boundary"
-    assert ours["foot_below_1cm"] < bounds["foot_below_1cm"], "frames with a foot below -1 cm"
+    assert ours["foot_below_1cm"] <= bounds["foot_below_1cm"], "frames with a foot below -1 cm"
     assert ours["foot_min"] > bounds["foot_min"], "lowest foot (m)"
     assert ours["foot_sliding"] < bounds["foot_sliding"] * gt["foot_sliding"], "foot sliding"
 
@@ -358,17 +358,17 @@ def _check_motion_stats(ours, gt, bounds):
 # sampler" gives the demo's values): root step mean / p99 as relative distance to ground truth's,
 # the largest step across a chunk boundary in units of ground truth's step p99, the fraction of frames
 # with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured
-# (hoi: the file with the VAE's forward-kinematics terms, 2026-12-20; t2m: the heading-relative file,
-# 2026-12-23, which also has them):
-#   t2m   (128 prompts): -5.8% / -12.7%, 0.98, 0.010, -0.227 m, 1.41x
-#   hoi   (40):          +2.3% / -12.1%, 1.10, 0.022, -0.045 m, 10.4x
-#   scene (40):          +0.6% / +3.4%, 1.59, 0.056, -0.079 m, 5.4x
-# t2m's boundary and foot-sliding bounds are the issue's targets (2x); the feet below the floor now
-# come from the sampled root height (model/README.md finding 5), so those bounds stay loose.
+# 2026-12-23 with every file's sampler.floor_height (y = 0; the sampler lifts frames whose lowest joint
+# sinks below it, tests/test_place_on_floor.py), hoi trained 2026-12-20, t2m the heading-relative file:
+#   t2m   (128 prompts): -5.8% / -12.7%, 0.98, 0.0, -0.000 m, 1.34x
+#   hoi   (40):          +1.5% / -12.1%, 1.10, 0.0, -0.000 m, 9.7x
+#   scene (40):          +0.0% / +1.2%, 1.33, 0.0, -0.000 m, 4.8x
+# t2m's boundary and foot-sliding bounds are the issue's targets (2x), the feet bounds (never below -1 cm)
+# too; without the floor the lowest feet were -0.227 / -0.045 / -0.079 m (the denoiser's root height).
 BOUNDS = {
-    "t2m": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.05, foot_min=-0.35, foot_sliding=2.0),
-    "hoi": dict(step_mean=0.2, step_p99=0.25, boundary_max=2.0, foot_below_1cm=0.10, foot_min=-0.10, foot_sliding=12),
-    "scene": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.10, foot_min=-0.15, foot_sliding=9),
+    "t2m": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.0, foot_min=-0.01, foot_sliding=2.0),
+    "hoi": dict(step_mean=0.2, step_p99=0.25, boundary_max=2.0, foot_below_1cm=0.0, foot_min=-0.01, foot_sliding=12),
+    "scene": dict(step_mean=0.2, step_p99=0.2, boundary_max=2.0, foot_below_1cm=0.0, foot_min=-0.01, foot_sliding=9),
 }
 
 

@@ -139,6 +139,9 @@ def parse_args(argv=None):
     p.add_argument("--guidance", type=float, default=1.0,
                    help="stored as sampler.guidance_scale (not used in training; chosen per task on a validation "
                         "split, model/README.md)")
+    p.add_argument("--floor-height", type=float, default=0.0,
+                   help="stored as sampler.floor_height (the embedded benchmarks' floor, y = 0): sampled frames whose "
+                        "lowest joint is below it are lifted onto it (evaluator/unihm_sampling.hpp); nan: no floor")
     # hoi / scene condition encoders (small configurations of the paper's PointNet++ and voxel ViT)
     p.add_argument("--object-points", type=int, default=512, help="surface points per object (object.num_points)")
     p.add_argument("--object-dim", type=int, default=128, help="object latent (object.dim)")
@@ -711,6 +714,8 @@ def build_model(np, torch, twin, vae, data, args):
                              previous_chunk=bool(args.previous_chunk))
     sampler = {"fps": data.fps, "max_frames": data.max_frames, "guidance_scale": args.guidance,
                "rest_joints": [float(x) for x in data.rest.reshape(-1)]}
+    if math.isfinite(args.floor_height):
+        sampler["floor_height"] = args.floor_height
     scene, obj = condition_encoders(args)
     return twin.UniHM(vae, text, "builtin", backbone, denoiser, scene=scene, obj=obj, sampler=sampler)
 

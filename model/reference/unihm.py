@@ -600,6 +600,8 @@ class UniHM(nn.Module):
                 sampler[k] = type(v)(meta["sampler." + k]) if not isinstance(v, float) else float(meta["sampler." + k])
         if "sampler.rest_joints" in meta:
             sampler["rest_joints"] = [float(x) for x in meta["sampler.rest_joints"].split(",")]
+        if "sampler.floor_height" in meta:  # used by the evaluator's face only (joints are not computed here)
+            sampler["floor_height"] = float(meta["sampler.floor_height"])
         return cls(vae, text, kind, backbone, denoiser, scene, obj, sampler).eval()
 
     def export_tensors(self):
