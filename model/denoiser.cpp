@@ -2,6 +2,7 @@
 #include "model/denoiser.hpp"
 
 #include "model/few_rows_linear.hpp"
+#include "model/hand_anchor.hpp"
 #include "model/heading_frame.hpp"
 
 #include <omp.h>
@@ -67,10 +68,13 @@ void Denoiser::load_trajectory(const WeightReader& r, Denoiser& d) {
                                                    "\": expected \"0\" or \"1\"");
   c.token_condition = token_condition == "1";
   const std::string frame = r.meta_string("denoiser.object_frame", "world");
-  if (frame != "world" && !(frame == "root" && c.dof == 12))
+  if (frame != "world" && !((frame == "root" || frame == "heading" || frame == "hands") && c.dof == 12))
     throw WeightFileError(r.file().path(), "", "metadata denoiser.object_frame = \"" + frame +
-                                                   "\": expected \"world\", or \"root\" with denoiser.dof 12");
+                                                   "\": expected \"world\", or \"root\" / \"heading\" / \"hands\" "
+                                                   "with denoiser.dof 12");
   c.object_in_root_frame = frame == "root";
+  c.object_in_heading_frame = frame == "heading" || frame == "hands";
+  c.object_at_hands = frame == "hands";
   const std::string kind = r.meta_string("denoiser.trajectory", "absolute");
   d.relative_ = Eigen::RowVectorXf::Zero(c.dof);
   if (kind == "absolute") return;
@@ -93,10 +97,10 @@ void Denoiser::load_trajectory(const WeightReader& r, Denoiser& d) {
     d.relative_[dim] = 1.0f;
     start = end + 1;
   }
-  if (c.heading_relative && (c.dof != 6 || d.relative_[0] != 1 || d.relative_[2] != 1 || d.relative_[3] != 1 ||
+  if (c.heading_relative && ((c.dof != 6 && c.dof != 12) || d.relative_[0] != 1 || d.relative_[2] != 1 || d.relative_[3] != 1 ||
                              d.relative_[4] != 1 || d.relative_[5] != 1))
     throw WeightFileError(r.file().path(), "", "metadata denoiser.trajectory = \"heading_relative\" needs denoiser.dof 6 "
-                                                   "and relative_dims 0,2,3,4,5 (1 optional), got dof " +
+                                                   "or 12 and relative_dims 0,2,3,4,5 (1 optional), got dof " +
                                                    std::to_string(c.dof) + " and \"" + dims + "\"");
   d.chunk_mean_ = r.matrix("chunk_mean", c.frames, c.dof);
   d.chunk_std_ = r.matrix("chunk_std", c.frames, c.dof);
@@ -106,12 +110,68 @@ void Denoiser::load_trajectory(const WeightReader& r, Denoiser& d) {
     throw WeightFileError(r.file().path(), r.prefix() + "chunk_std", "must be positive and finite");
 }
 
-void Denoiser::to_internal(Eigen::Ref<RowMatrixF> rows) const {
-  if (config_.object_in_root_frame) rows.middleCols(6, 3) -= rows.leftCols(3);
+namespace {
+
+// The heading psi of a row's root orientation (dims 3-5, world) and the quaternion of R_y(sign psi).
+struct RowHeading {
+  float c, s;
+  Eigen::Vector4f yaw;
+};
+RowHeading row_heading(const Eigen::Ref<const RowMatrixF>& rows, Eigen::Index r, float sign) {
+  const float psi = heading_of(quaternion_from_rotvec(Eigen::Vector3f(rows(r, 3), rows(r, 4), rows(r, 5))));
+  return {std::cos(psi), std::sin(psi), Eigen::Vector4f(std::cos(0.5f * psi), 0.0f, sign * std::sin(0.5f * psi), 0.0f)};
 }
 
-void Denoiser::to_world(Eigen::Ref<RowMatrixF> rows) const {
+}  // namespace
+
+Eigen::Vector3f Denoiser::object_origin(const Eigen::Ref<const RowMatrixF>& rows, Eigen::Index r,
+                                       const RowMatrixF* body_pose) const {
+  if (!config_.object_at_hands) return Eigen::Vector3f(rows(r, 0), rows(r, 1), rows(r, 2));
+  if (rest_joints_.size() != 66)
+    throw std::invalid_argument("Denoiser: object_frame hands needs the rest skeleton (sampler.rest_joints)");
+  if (body_pose != nullptr && (body_pose->rows() != rows.rows() || body_pose->cols() != 63))
+    throw std::invalid_argument("Denoiser: object_frame hands needs one 63-value body pose per trajectory row");
+  return wrist_midpoint(Eigen::Vector3f(rows(r, 0), rows(r, 1), rows(r, 2)), Eigen::Vector3f(rows(r, 3), rows(r, 4), rows(r, 5)),
+                        body_pose != nullptr ? body_pose->row(r).data() : nullptr, rest_joints_.data());
+}
+
+// object_frame heading / hands; the order of operations is the twin's (Denoiser.to_internal / to_world).
+void Denoiser::to_internal(Eigen::Ref<RowMatrixF> rows, const RowMatrixF* body_pose) const {
+  if (config_.object_in_root_frame) rows.middleCols(6, 3) -= rows.leftCols(3);
+  if (!config_.object_in_heading_frame) return;
+  Eigen::Vector3f previous;
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    const RowHeading h = row_heading(rows, r, -1.0f);
+    const Eigen::Vector3f o = object_origin(rows, r, body_pose);
+    const float dx = rows(r, 6) - o[0], dy = rows(r, 7) - o[1], dz = rows(r, 8) - o[2];
+    rows(r, 6) = h.c * dx - h.s * dz;
+    rows(r, 7) = dy;
+    rows(r, 8) = h.s * dx + h.c * dz;
+    Eigen::Vector3f rel = rotvec_from_quaternion(
+        quaternion_product(h.yaw, quaternion_from_rotvec(Eigen::Vector3f(rows(r, 9), rows(r, 10), rows(r, 11)))));
+    if (r > 0) rel = nearest_equivalent_rotvec(rel, previous);
+    previous = rel;
+    rows.row(r).segment<3>(9) = rel.transpose();
+  }
+}
+
+void Denoiser::to_world(Eigen::Ref<RowMatrixF> rows, const RowMatrixF* body_pose) const {
   if (config_.object_in_root_frame) rows.middleCols(6, 3) += rows.leftCols(3);
+  if (!config_.object_in_heading_frame) return;
+  Eigen::Vector3f previous;
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    const RowHeading h = row_heading(rows, r, 1.0f);
+    const Eigen::Vector3f o = object_origin(rows, r, body_pose);
+    const float u0 = rows(r, 6), u1 = rows(r, 7), u2 = rows(r, 8);
+    rows(r, 6) = o[0] + (h.c * u0 + h.s * u2);
+    rows(r, 7) = o[1] + u1;
+    rows(r, 8) = o[2] + (h.c * u2 - h.s * u0);
+    Eigen::Vector3f w = rotvec_from_quaternion(
+        quaternion_product(h.yaw, quaternion_from_rotvec(Eigen::Vector3f(rows(r, 9), rows(r, 10), rows(r, 11)))));
+    if (r > 0) w = nearest_equivalent_rotvec(w, previous);
+    previous = w;
+    rows.row(r).segment<3>(9) = w.transpose();
+  }
 }
 
 RowMatrixF Denoiser::chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
@@ -140,17 +200,19 @@ RowMatrixF Denoiser::heading_chunk_to_world(const Eigen::Ref<const RowMatrixF>& 
   const float psi = heading_of(quaternion_from_rotvec(anchor_rot));
   const float c = std::cos(psi), s = std::sin(psi);
   const Eigen::Vector4f yaw(std::cos(0.5f * psi), 0.0f, std::sin(0.5f * psi), 0.0f);
-  RowMatrixF out(config_.frames, 6);
+  RowMatrixF out(config_.frames, config_.dof);
   Eigen::Vector3f previous = anchor_rot;  // rotation vectors continue from the anchor's
   for (int i = 0; i < config_.frames; ++i) {
     float u[6];
     for (int j = 0; j < 6; ++j) u[j] = chunk(i, j) * chunk_std_(i, j) + chunk_mean_(i, j);
+    for (int j = 6; j < config_.dof; ++j)  // the object's dims: plain offsets, as chunk_relative
+      out(i, j) = (relative_[j] * anchor[j] + chunk(i, j) * chunk_std_(i, j)) + chunk_mean_(i, j);
     out(i, 0) = anchor[0] + (c * u[0] + s * u[2]);
     out(i, 1) = relative_[1] * anchor[1] + u[1];
     out(i, 2) = anchor[2] + (c * u[2] - s * u[0]);
     const Eigen::Vector3f rel(u[3], u[4], u[5]);
     previous = nearest_equivalent_rotvec(rotvec_from_quaternion(quaternion_product(yaw, quaternion_from_rotvec(rel))), previous);
-    out.row(i).tail<3>() = previous.transpose();
+    out.row(i).segment<3>(3) = previous.transpose();
   }
   return out;
 }

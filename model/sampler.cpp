@@ -245,7 +245,7 @@ SampleResult Sampler::sample(const SampleRequest& req, const SampleOptions& opt)
   t0 = Clock::now();
   res.body_pose = m.vae->decode(res.tokens).topRows(frames);
   res.trajectory = traj.topRows(frames);
-  m.denoiser.to_world(res.trajectory);
+  m.denoiser.to_world(res.trajectory, &res.body_pose);  // object_frame hands: from the decoded wrists
   run.timing.decoder_ms = ms_since(t0);
   run.timing.total_ms = ms_since(t_start);
   res.timing = run.timing;

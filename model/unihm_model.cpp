@@ -95,6 +95,9 @@ std::shared_ptr<const UniHMModel> UniHMModel::load(const std::string& path, cons
   if (component_present(f, "scene")) m->scene.emplace(WeightReader(f, "scene."));
   if (component_present(f, "object")) m->object.emplace(WeightReader(f, "object."));
   m->denoiser = Denoiser::load(WeightReader(f, "denoiser."), root.meta_int("backbone.width", 512));
+  if (m->denoiser.config().object_at_hands && m->settings.rest_joints.empty())
+    throw WeightFileError(path, "", "metadata denoiser.object_frame = \"hands\" needs sampler.rest_joints (the wrists' skeleton)");
+  m->denoiser.set_rest_joints(m->settings.rest_joints);
   BackboneConfig dims;
   dims.codes = static_cast<int>(m->vae->num_codes());
   dims.dof = m->dof();

@@ -46,10 +46,16 @@ def t2m_pairs():
 
 
 def test_committed_files_declare_the_benchmark_floor():
+    """Every committed file has the floor: the t2m and scene files by an amendment after training
+    (tools/amend_unihm_metadata.py), the HOI file from its training (tools/train_unihm.py --floor-height)."""
     for path in (T2M, HOI, WEIGHTS / "unihm_synthetic_scene.safetensors"):
         c = unihm_eval.Sampler(path).config
         assert c["floor_height"] == 0.0, path
-        amendments = json.loads(c["metadata"]["training.amendments"])
+        meta = c["metadata"]
+        if path == HOI:
+            assert json.loads(meta["training.args"])["floor_height"] == 0.0
+            continue
+        amendments = json.loads(meta["training.amendments"])
         assert amendments[-1]["set"] == {"sampler.floor_height": "0.0"}, path
 
 

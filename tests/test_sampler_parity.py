@@ -272,7 +272,18 @@ def test_chunk_relative_integrates_from_the_previous_chunk(relative, tmp_path):
     np.testing.assert_allclose(traj[:, 1], np.linspace(-0.2, 0.3, 8)[n % 8], atol=1e-5)
 
 
-@pytest.mark.parametrize("cfg", [HOI_REL, HOI_ROOT], ids=["object_world", "object_root"])
+# HOI in the root's heading frame (denoiser.object_frame = heading) with heading-relative root chunks
+HOI_HEADING = dict(HOI, denoiser=dict(HOI["denoiser"], trajectory="heading_relative",
+                                      relative_dims=(0, 2, 3, 4, 5, 9, 10, 11), token_condition=True,
+                                      object_frame="heading"))
+
+
+# ... and from the decoded wrists (denoiser.object_frame = hands)
+HOI_HANDS = dict(HOI_HEADING, denoiser=dict(HOI_HEADING["denoiser"], object_frame="hands"))
+
+
+@pytest.mark.parametrize("cfg", [HOI_REL, HOI_ROOT, HOI_HEADING, HOI_HANDS],
+                         ids=["object_world", "object_root", "object_heading", "object_hands"])
 def test_chunk_relative_hoi_and_float16(tmp_path, cfg):
     from reference.safetensors_io import load_file, save_file
     f32 = tmp_path / "f32.safetensors"
@@ -358,6 +369,78 @@ def test_object_root_frame_round_trip(tmp_path):
     internal = model.denoiser.to_internal(torch.as_tensor(got["trajectory"]))
     np.testing.assert_allclose(internal[:, 6:9].numpy(), got["object_trans"] - got["root_trans"], atol=1e-6)
     np.testing.assert_allclose(model.denoiser.to_world(internal).numpy(), got["trajectory"], atol=1e-6)
+
+
+def test_object_heading_frame_against_scipy(tmp_path):
+    """object_frame heading: the denoiser's space holds the object offset in the root's heading frame
+    and the object's rotation relative to that heading (checked with scipy, independently of the twin's
+    helpers); the sample's world trajectory round-trips; C++ and twin agree with given waypoints."""
+    from scipy.spatial.transform import Rotation
+    path = tmp_path / "heading_hoi.safetensors"
+    model = write(HOI_HEADING, path, 16)
+    sampler = ue.Sampler(str(path))
+    meta = sampler.config["metadata"]
+    assert meta["denoiser.object_frame"] == "heading" and meta["denoiser.trajectory"] == "heading_relative"
+    g = np.random.default_rng(5)
+    way = g.normal(0, 0.5, (2, 12)).astype(np.float32)
+    points = g.normal(0, 0.2, (128, 3)).astype(np.float32)
+    got = sampler.sample("a person lifts the box", seed=1, frames=40, waypoints=way, object_points=points)
+    np.testing.assert_array_equal(got["waypoints"], way)
+    compare(model.sample("a person lifts the box", frames=40, seed=1, waypoints=way, object_points=points), got, 12)
+    traj = got["trajectory"].astype(np.float64)
+    internal = model.denoiser.to_internal(torch.as_tensor(got["trajectory"])).numpy()
+    fwd = Rotation.from_rotvec(traj[:, 3:6]).apply([0.0, 0.0, 1.0])
+    psi = np.arctan2(fwd[:, 0], fwd[:, 2])
+    turn_back = Rotation.from_euler("y", -psi)
+    np.testing.assert_allclose(internal[:, 6:9], turn_back.apply(traj[:, 6:9] - traj[:, 0:3]), atol=1e-5)
+    np.testing.assert_allclose(Rotation.from_rotvec(internal[:, 9:12]).as_matrix(),
+                               (turn_back * Rotation.from_rotvec(traj[:, 9:12])).as_matrix(), atol=1e-5)
+    rv = internal[:, 9:12].astype(np.float64)  # each the equivalent vector nearest the previous frame's
+    for k in (-1, 1):
+        other = rv[1:] + 2 * np.pi * k * rv[1:] / np.linalg.norm(rv[1:], axis=1, keepdims=True)
+        assert np.all(np.linalg.norm(rv[1:] - rv[:-1], axis=1) <= np.linalg.norm(other - rv[:-1], axis=1) + 1e-5)
+    back = model.denoiser.to_world(torch.as_tensor(internal)).numpy()
+    np.testing.assert_allclose(back[:, :9], got["trajectory"][:, :9], atol=1e-5)
+    np.testing.assert_allclose(Rotation.from_rotvec(back[:, 9:]).as_matrix(),
+                               Rotation.from_rotvec(traj[:, 9:]).as_matrix(), atol=1e-5)
+    # heading-relative chunks of dof 12: the object dims decode back from their training targets
+    dn = model.denoiser
+    world = torch.as_tensor(internal[8:17])
+    target = dn.world_to_chunk(world[1:], world[:1])
+    np.testing.assert_allclose(dn.chunk_to_world(target, world[0]).numpy()[:, 6:], internal[9:17, 6:], atol=1e-5)
+
+
+def test_object_hands_frame_against_numpy_fk(tmp_path):
+    """object_frame hands: the denoiser's space holds the object offset from the wrists' midpoint (an
+    independent numpy FK of the sampled body pose, tests/reference/humanml3d.py smpl_fk) in the root's
+    heading frame (scipy); the twin's wrist_midpoint agrees with that FK; a file without
+    sampler.rest_joints is refused."""
+    from scipy.spatial.transform import Rotation
+    from reference.safetensors_io import load_file, save_file
+    path = tmp_path / "hands.safetensors"
+    model = write(HOI_HANDS, path, 18)
+    sampler = ue.Sampler(str(path))
+    assert sampler.config["metadata"]["denoiser.object_frame"] == "hands"
+    points = np.random.default_rng(6).normal(0, 0.2, (128, 3)).astype(np.float32)
+    got = sampler.sample("a person carries the box", seed=3, frames=48, object_points=points)
+    compare(model.sample("a person carries the box", frames=48, seed=3, object_points=points), got, 12)
+    traj = got["trajectory"].astype(np.float64)
+    joints = smpl_fk(traj[:, 3:6], got["body_pose"], traj[:, 0:3], REST).astype(np.float64)
+    wrists = 0.5 * (joints[:, 20] + joints[:, 21])
+    np.testing.assert_allclose(twin.wrist_midpoint(torch.as_tensor(got["trajectory"][:, :3]),
+                                                   torch.as_tensor(got["trajectory"][:, 3:6]),
+                                                   torch.as_tensor(got["body_pose"]), REST).numpy(), wrists, atol=1e-5)
+    fwd = Rotation.from_rotvec(traj[:, 3:6]).apply([0.0, 0.0, 1.0])
+    turn_back = Rotation.from_euler("y", -np.arctan2(fwd[:, 0], fwd[:, 2]))
+    internal = model.denoiser.to_internal(torch.as_tensor(got["trajectory"]), body_pose=got["body_pose"]).numpy()
+    np.testing.assert_allclose(internal[:, 6:9], turn_back.apply(traj[:, 6:9] - wrists), atol=1e-5)
+    # the object follows the decoded wrists: not the root's offset of object_frame heading
+    assert np.abs(internal[:, 6:9] - turn_back.apply(traj[:, 6:9] - traj[:, 0:3])).max() > 0.05
+    tensors, meta = load_file(str(path))
+    bare = tmp_path / "bare.safetensors"
+    save_file(tensors, str(bare), {k: v for k, v in meta.items() if k != "sampler.rest_joints"})
+    with pytest.raises(ValueError, match="sampler.rest_joints"):
+        ue.Sampler(str(bare))
 
 
 def test_previous_chunk_is_read(relative, tmp_path):
@@ -446,7 +529,9 @@ def test_heading_relative_needs_its_dims(heading, tmp_path):
     with pytest.raises(Exception, match='heading_relative" needs denoiser.dof 6'):
         ue.Sampler(str(bad))
     with pytest.raises(ValueError, match="heading_relative needs dof 6"):
-        twin.Denoiser(24, dof=12, trajectory="heading_relative", relative_dims=(0, 2, 3, 4, 5))
+        twin.Denoiser(24, dof=12, trajectory="heading_relative", relative_dims=(0, 2, 3, 9, 10, 11))
+    with pytest.raises(ValueError, match="heading_relative needs dof 6"):
+        twin.Denoiser(24, dof=9, trajectory="heading_relative", relative_dims=(0, 2, 3, 4, 5))
 
 
 def test_heading_frame_against_scipy():

@@ -235,7 +235,7 @@ def test_hoi_objects_stay_in_the_hands(hoi_samples, hoi_bench):
     gt = [hand_object_gap(test["joints"][i], pts[names[i]], test["object_rot"][i], test["object_trans"][i])
           for i in range(COND_PROMPTS)]
     print({"unihm": np.median(ours), "shuffled": np.median(shuffled), "ground truth": np.median(gt)})
-    # measured (median over 40 samples): unihm 0.057 m, shuffled 0.93 m, ground truth 0.048 m
+    # measured (median over 40 samples; the file of 2026-12-23): unihm 0.047 m, shuffled 1.04 m, ground truth 0.048 m
     assert np.median(ours) < 0.5 * np.median(shuffled)
     assert np.median(ours) < 0.15
 
@@ -359,9 +359,10 @@ def _check_motion_stats(ours, gt, bounds):
 # the largest step across a chunk boundary in units of ground truth's step p99, the fraction of frames
 # with a foot below -1 cm, the lowest foot (m) and foot sliding in units of ground truth's. Measured
 # 2026-12-23 with every file's sampler.floor_height (y = 0; the sampler lifts frames whose lowest joint
-# sinks below it, tests/test_place_on_floor.py), hoi trained 2026-12-20, t2m the heading-relative file:
+# sinks below it, tests/test_place_on_floor.py), t2m the heading-relative file, hoi the heading-relative
+# file with the object from the wrists (2026-12-23):
 #   t2m   (128 prompts): -5.8% / -12.7%, 0.98, 0.0, -0.000 m, 1.34x
-#   hoi   (40):          +1.5% / -12.1%, 1.10, 0.0, -0.000 m, 9.7x
+#   hoi   (40):          +3.8% / -13.3%, 1.46, 0.0, -0.000 m, 9.2x
 #   scene (40):          +0.0% / +1.2%, 1.33, 0.0, -0.000 m, 4.8x
 # t2m's boundary and foot-sliding bounds are the issue's targets (2x), the feet bounds (never below -1 cm)
 # too; without the floor the lowest feet were -0.227 / -0.045 / -0.079 m (the denoiser's root height).
@@ -394,10 +395,10 @@ def test_scene_root_steps_and_feet(scene_samples, scene_bench):
 
 
 def test_committed_files_record_their_trajectory_parametrisation():
-    """The t2m file is heading-relative, the HOI and scene files chunk-relative, all with the token
-    condition; the HOI file keeps the object in the root's frame; each has its training log and
+    """The t2m and HOI files are heading-relative, the scene file chunk-relative, all with the token
+    condition; the HOI file places the object from the decoded wrists; each has its training log and
     learning curves beside it."""
-    for path, frame, kind in ((WEIGHTS, None, "heading_relative"), (HOI_WEIGHTS, "root", "chunk_relative"),
+    for path, frame, kind in ((WEIGHTS, None, "heading_relative"), (HOI_WEIGHTS, "hands", "heading_relative"),
                               (SCENE_WEIGHTS, None, "chunk_relative")):
         meta = unihm_eval.Sampler(path).config["metadata"]
         assert meta["denoiser.trajectory"] == kind and meta["denoiser.token_condition"] == "1", path

@@ -54,9 +54,11 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 # (the demo's 300 / 240 train motions are the first of them; the test streams are disjoint).
 TASK_DEFAULTS = {
     "t2m": {"out": str(ROOT / "model/weights/unihm_synthetic.safetensors")},
-    "hoi": {"out": str(ROOT / "model/weights/unihm_synthetic_hoi.safetensors"), "train_motions": 1200,
-            "test_motions": 150, "vae_epochs": 16, "epochs": 30, "relative_dims": "0,2,3,4,5,9,10,11",
-            "object_frame": "root"},
+    # the committed HOI file (2026-12-23) took its VAE from the 2026-12-20 file (1200 motions, 16 VAE
+    # epochs) with --vae-from; the same command with --vae-from the committed file reproduces it
+    "hoi": {"out": str(ROOT / "model/weights/unihm_synthetic_hoi.safetensors"), "train_motions": 3600,
+            "test_motions": 150, "vae_epochs": 16, "epochs": 40, "relative_dims": "0,2,3,4,5,9,10,11",
+            "trajectory": "heading_relative", "object_frame": "hands"},
     # the walks' body poses are alike: at entropy weight 0.1 the LFQ collapsed to 3 codes (49 mm held-out
     # joint error); 0.15 keeps thousands (9 mm). With x0 weight 2 the backbone spent itself memorising
     # those tokens (train / test token accuracy 0.93 / 0.25) and the chunks' x0 error from pure noise
@@ -130,8 +132,10 @@ def parse_args(argv=None):
                         "(1) stays absolute so it cannot drift below the floor")
     p.add_argument("--token-condition", type=int, choices=(0, 1), default=1,
                    help="1: a motion chunk's denoiser condition also gets its step's token embedding")
-    p.add_argument("--object-frame", choices=("world", "root"), default="world",
-                   help="hoi: the object's translation in world coordinates or relative to the root's (same frame)")
+    p.add_argument("--object-frame", choices=("world", "root", "heading", "hands"), default="world",
+                   help="hoi: the object's translation in world coordinates, relative to the root's (same frame), "
+                        "or that offset in the root's heading frame with the rotation relative to the heading, or "
+                        "as heading but from the wrists' midpoint (FK of the body pose)")
     p.add_argument("--previous-chunk", type=int, choices=(0, 1), default=0,
                    help="1: the denoiser also reads the previous motion chunk (smoother, but slower walks and a "
                         "higher FID on the validation split; model/README.md)")
@@ -845,8 +849,12 @@ def train_both(np, torch, F, u, lfq, data, args, rng):
 
     from model.reference import unihm as twin
     model = build_model(np, torch, twin, vae, data, args)
-    for split in (data.train, data.test):  # the denoiser's space (object_frame root: object - root)
-        split["traj"] = [np.ascontiguousarray(model.denoiser.to_internal(t)) for t in split["traj"]]
+    for split in (data.train, data.test):  # the denoiser's space (object_frame root / heading / hands)
+        # hands: each body's own wrists (its own skeleton), so the target is the object's true offset from
+        # the hands; the sampler adds it to the wrists of the skeleton it draws
+        split["traj"] = [np.ascontiguousarray(model.denoiser.to_internal(
+            t, body_pose=split["pose"][i], rest=np.asarray(u.synthetic_rest_joints(float(split["scale"][i])), np.float32)))
+            for i, t in enumerate(split["traj"])]
     traj = np.concatenate(data.train["traj"])
     mean, std = traj.mean(0).astype(np.float32), np.maximum(traj.std(0), 1e-2).astype(np.float32)
     model.denoiser.traj_mean.copy_(torch.from_numpy(mean))

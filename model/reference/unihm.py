@@ -241,6 +241,39 @@ def nearest_equivalent_rotvec(v, ref):
     return best
 
 
+WRIST_CHAINS = ((3, 6, 9, 13, 16, 18, 20), (3, 6, 9, 14, 17, 19, 21))  # spine to the left / right wrist
+
+
+def _rodrigues(v):
+    """(..., 3) rotation vectors -> (..., 3, 3), the expressions of model/hand_anchor.cpp."""
+    a = torch.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])[..., None]
+    k = v / torch.where(a > 0, a, torch.ones_like(a))  # zero vector: K = 0, so R = I
+    x, y, z = k.unbind(-1)
+    zero = torch.zeros_like(x)
+    K = torch.stack([zero, -z, y, z, zero, -x, -y, x, zero], dim=-1).reshape(*v.shape[:-1], 3, 3)
+    return torch.eye(3) + torch.sin(a)[..., None] * K + (1.0 - torch.cos(a))[..., None] * (K @ K)
+
+
+def wrist_midpoint(root_trans, root_orient, body_pose, rest):
+    """The midpoint of the wrists (SMPL joints 20, 21) in world coordinates, (T, 3): forward
+    kinematics of root_trans, root_orient (T, 3), body_pose (T, 63; None: the rest pose) on rest (22, 3)
+    (model/hand_anchor.cpp; denoiser.object_frame = hands)."""
+    rest = torch.as_tensor(np.asarray(rest, np.float32)).reshape(22, 3)
+    root_rot = _rodrigues(root_orient)
+    pelvis = root_trans + rest[0]
+    local = None if body_pose is None else _rodrigues(body_pose.reshape(-1, 21, 3))
+    ends = []
+    for chain in WRIST_CHAINS:
+        g, p, parent = root_rot, pelvis, 0
+        for i, j in enumerate(chain):
+            p = p + (g @ (rest[j] - rest[parent])[:, None])[..., 0]
+            if local is not None and i + 1 < len(chain):
+                g = g @ local[:, j - 1]
+            parent = j
+        ends.append(p)
+    return 0.5 * (ends[0] + ends[1])
+
+
 class Denoiser(nn.Module):
     """trajectory "absolute" (files before it was recorded): a motion chunk is normalised with
     traj_mean / traj_std. "chunk_relative": on relative_dims a motion chunk is the offset of each frame
@@ -256,16 +289,21 @@ class Denoiser(nn.Module):
         self.previous_chunk = bool(previous_chunk)
         # object_frame "root" (dof 12): the object's translation (dims 6-8) is stored relative to the
         # root translation of the same frame, so its error does not drift apart from the body's
-        if object_frame not in ("world", "root") or (object_frame == "root" and dof != 12):
-            raise ValueError(f"denoiser.object_frame {object_frame!r}: 'world', or 'root' with dof 12")
+        # object_frame "heading" (dof 12): that offset turned into the root's heading frame of the same
+        # frame, and the object's rotation relative to that heading, so a carried object turns with the body
+        # object_frame "hands" (dof 12): as heading, but from the wrists' midpoint (FK of each frame's body
+        # pose on the rest skeleton, wrist_midpoint), so the object stays in the decoded hands
+        if object_frame not in ("world", "root", "heading", "hands") or (object_frame != "world" and dof != 12):
+            raise ValueError(f"denoiser.object_frame {object_frame!r}: 'world', or 'root' / 'heading' / 'hands' with dof 12")
         self.object_frame = object_frame
+        self.rest_joints = None  # object_frame hands: the skeleton (22, 3), set by UniHM from sampler.rest_joints
         # token_condition: a motion chunk's CME gets the embedding of the token chosen for its step
         # added (E[token_k]), so the trajectory follows the body pose it goes with (files before it: off)
         self.token_condition = bool(token_condition)
         if trajectory not in TRAJECTORIES:
             raise ValueError(f"denoiser.trajectory {trajectory!r}: expected one of {TRAJECTORIES}")
-        if trajectory == "heading_relative" and (dof != 6 or not {0, 2, 3, 4, 5} <= set(int(d) for d in relative_dims)):
-            raise ValueError("denoiser.trajectory heading_relative needs dof 6 and relative_dims 0,2,3,4,5 (1 optional)")
+        if trajectory == "heading_relative" and (dof not in (6, 12) or not {0, 2, 3, 4, 5} <= set(int(d) for d in relative_dims)):
+            raise ValueError("denoiser.trajectory heading_relative needs dof 6 or 12 and relative_dims 0,2,3,4,5 (1 optional)")
         self.cfg = dict(dof=dof, frames=frames, width=width, blocks=blocks, time_dim=time_dim)
         self.trajectory, self.relative_dims = trajectory, tuple(sorted(int(d) for d in relative_dims))
         if any(d < 0 or d >= dof for d in self.relative_dims):
@@ -308,21 +346,64 @@ class Denoiser(nn.Module):
             prev = torch.zeros_like(x_t)
         return torch.cat([x_t, prev.expand(x_t.shape[0], -1)], dim=-1)
 
-    def to_internal(self, traj):
-        """World trajectory (..., dof) -> the denoiser's space (object_frame root: object - root)."""
+    def to_internal(self, traj, body_pose=None, rest=None):
+        """World trajectory (..., dof) -> the denoiser's space (object_frame root: object - root;
+        heading / hands: see _object_heading_frame; body_pose (T, 63) for hands, None: the rest pose;
+        rest: the body's own skeleton (22, 3) instead of the checkpoint's, for training targets)."""
         if self.object_frame == "world":
             return traj
+        if self.object_frame in ("heading", "hands"):
+            return self._object_heading_frame(traj, -1.0, body_pose, rest)
         out = traj.clone() if torch.is_tensor(traj) else np.array(traj, np.float32)
         out[..., 6:9] = traj[..., 6:9] - traj[..., 0:3]
         return out
 
-    def to_world(self, traj):
+    def to_world(self, traj, body_pose=None):
         """The inverse of to_internal."""
         if self.object_frame == "world":
             return traj
+        if self.object_frame in ("heading", "hands"):
+            return self._object_heading_frame(traj, 1.0, body_pose)
         out = traj.clone() if torch.is_tensor(traj) else np.array(traj, np.float32)
         out[..., 6:9] = traj[..., 6:9] + traj[..., 0:3]
         return out
+
+    def _object_heading_frame(self, traj, sign, body_pose=None, rest=None):
+        """object_frame heading / hands, rows (T, 12) of consecutive frames (model/denoiser.cpp, same
+        order): sign -1 (to the denoiser's space): offset R_y(-psi) (object - origin), rotation
+        q_y(-psi) q_object; sign +1 the inverse. psi: the heading of the row's root orientation (dims
+        3-5, world in both spaces); origin: the root translation (heading) or the wrists' midpoint
+        (hands). Rotation vectors continue from the first row's (nearest_equivalent_rotvec)."""
+        numpy_in = not torch.is_tensor(traj)
+        t = torch.as_tensor(np.asarray(traj, np.float32)) if numpy_in else traj
+        flat = t.reshape(-1, t.shape[-1])
+        origin = flat[:, 0:3]
+        if self.object_frame == "hands":
+            rest = self.rest_joints if rest is None else rest
+            if rest is None:
+                raise ValueError("object_frame hands needs the rest skeleton (sampler.rest_joints)")
+            pose = None if body_pose is None else torch.as_tensor(np.asarray(body_pose, np.float32)).reshape(-1, 63)
+            origin = wrist_midpoint(flat[:, 0:3], flat[:, 3:6], pose, rest)
+        psi = heading_of(quaternion_from_rotvec(flat[:, 3:6]))
+        c, s = torch.cos(psi), torch.sin(psi)
+        zero = torch.zeros_like(psi)
+        yaw = torch.stack([torch.cos(0.5 * psi), zero, sign * torch.sin(0.5 * psi), zero], dim=-1)
+        out = flat.clone()
+        if sign < 0:
+            dx, dy, dz = flat[:, 6] - origin[:, 0], flat[:, 7] - origin[:, 1], flat[:, 8] - origin[:, 2]
+            out[:, 6], out[:, 7], out[:, 8] = c * dx - s * dz, dy, s * dx + c * dz
+        else:
+            u0, u1, u2 = flat[:, 6], flat[:, 7], flat[:, 8]
+            out[:, 6], out[:, 7], out[:, 8] = (origin[:, 0] + (c * u0 + s * u2), origin[:, 1] + u1,
+                                               origin[:, 2] + (c * u2 - s * u0))
+        rots = rotvec_from_quaternion(quaternion_product(yaw, quaternion_from_rotvec(flat[:, 9:12])))
+        previous = None
+        for i in range(len(rots)):
+            r = rots[i] if previous is None else nearest_equivalent_rotvec(rots[i], previous)
+            out[i, 9:12] = r
+            previous = r
+        out = out.reshape(t.shape)
+        return out.numpy() if numpy_in else out
 
     def chunk_to_world(self, out, anchor):
         """A denoised motion chunk (frames, dof), normalised, -> world units; anchor (dof,): the world
@@ -350,7 +431,9 @@ class Denoiser(nn.Module):
         for i in range(u.shape[0]):
             previous = nearest_equivalent_rotvec(rots[i], previous)
             cont.append(previous)
-        return torch.cat([torch.stack([x, y, z], dim=-1), torch.stack(cont)], dim=-1)
+        # dof 12: the object's dims are plain chunk-relative values of the denoiser's space
+        rest = (self.rel_mask[6:] * anchor[6:] + out[:, 6:] * self.chunk_std[:, 6:]) + self.chunk_mean[:, 6:]
+        return torch.cat([torch.stack([x, y, z], dim=-1), torch.stack(cont), rest], dim=-1)
 
     def world_to_offsets(self, world, anchor):
         """World chunks (..., frames, dof) and their anchors (..., 1, dof) -> the parametrised values
@@ -367,7 +450,8 @@ class Denoiser(nn.Module):
         rel = rotvec_from_quaternion(quaternion_product(inverse_yaw.expand(*world.shape[:-1], 4),
                                                         quaternion_from_rotvec(world[..., 3:6])))
         y = world[..., 1] - self.rel_mask[1] * anchor[..., 1]
-        return torch.cat([torch.stack([c * dx - s * dz, y, s * dx + c * dz], dim=-1), rel], dim=-1)
+        rest = world[..., 6:] - self.rel_mask[6:] * anchor[..., 6:]  # dof 12: the object's dims
+        return torch.cat([torch.stack([c * dx - s * dz, y, s * dx + c * dz], dim=-1), rel, rest], dim=-1)
 
     def world_to_chunk(self, world, anchor):
         """The inverse of chunk_to_world: the denoiser's training target for a world chunk."""
@@ -521,6 +605,8 @@ class UniHM(nn.Module):
         self.scene, self.object = scene, obj
         self.backbone, self.denoiser = backbone, denoiser
         self.settings = dict(SAMPLER_DEFAULTS, **(sampler or {}))
+        if "rest_joints" in self.settings:
+            self.denoiser.rest_joints = np.asarray(self.settings["rest_joints"], np.float32).reshape(22, 3)
         self.extra_meta = dict(extra_meta or {})
         s = self.settings
         self.schedule = DdimSchedule(int(s["train_steps"]), int(s["ddim_steps"]), int(s["steps_offset"]),
@@ -777,7 +863,7 @@ class UniHM(nn.Module):
         body = self.vae.decode(torch.tensor(tokens, dtype=torch.long))
         body = np.asarray(body.detach() if torch.is_tensor(body) else body, np.float32)[:frames]
         traj = torch.cat(chunks, dim=0) if relative else self.denormalise(torch.cat(chunks, dim=0))
-        traj = dn.to_world(traj[:frames]).numpy()
+        traj = dn.to_world(traj[:frames], body_pose=body).numpy()  # object_frame hands: the decoded wrists
         tm["decoder"] += clock() - t0
         for key in list(tm):
             tm[key] *= 1000.0
