@@ -9,7 +9,8 @@ safetensors file `unihm-eval sample` and unihm_eval.Sampler load. --task picks t
          room's occupancy grid                                      -> model/weights/unihm_synthetic_scene.safetensors
 
     /usr/bin/python3 tools/train_unihm.py --build-dir build            # t2m, the committed file
-    /usr/bin/python3 tools/train_unihm.py --build-dir build --task hoi
+    /usr/bin/python3 tools/train_unihm.py --build-dir build --task hoi \
+        --vae-from model/weights/unihm_synthetic_hoi.safetensors   # the committed HOI file (its VAE kept)
     /usr/bin/python3 tools/train_unihm.py --build-dir build --task scene
 
 Reproducible: one --seed drives initialisation, data order, crops, noise and text dropout (torch on CPU,
@@ -18,8 +19,8 @@ is used for training and for every normalisation statistic; the test split (disj
 only used at the end, for the record (VAE joint error, token accuracy).
 
 Times on the shared 2-core development machine (--threads 1; two threads ran several times slower there),
-each with other work beside it: t2m 4032 s (VAE 1527 s + phase 2 2452 s, 24576 motions), hoi 675 s
-(143 + 507), scene 464 s (107 + 328). Two phases (docs/protocol.md 6,
+each with other work beside it: t2m 1935 s (24576 motions; an earlier run 4032 s), hoi 1067 s
+(phase 2 of 3600 motions; its VAE, 1200 motions, took 143 s), scene 464 s (107 + 328). Two phases (docs/protocol.md 6,
 unihm_spec.md):
   1. LFQ-VAE on body_pose (T, 63): L2 reconstruction (radians) + LFQ commitment + entropy terms, on
      random crops whose length (a multiple of 8 frames) varies per batch, so the attention layer sees
