@@ -140,6 +140,9 @@ def parse_args(argv=None):
     p.add_argument("--previous-chunk", type=int, choices=(0, 1), default=0,
                    help="1: the denoiser also reads the previous motion chunk (smoother, but slower walks and a "
                         "higher FID on the validation split; model/README.md)")
+    p.add_argument("--obstacle-weight", type=float, default=0.0,
+                   help="scene: weight of the squared depth (m^2) of the denoiser's predicted root positions "
+                        "inside a margin around the room's furniture (ObstacleTerm; 0: off)")
     p.add_argument("--text-dropout", type=float, default=0.1)
     p.add_argument("--guidance", type=float, default=1.0,
                    help="stored as sampler.guidance_scale (not used in training; chosen per task on a validation "
@@ -249,6 +252,7 @@ class CondData:
             b = u.make_scene_smpl_set(train_motions=args.train_motions, test_motions=args.test_motions,
                                       seed=args.benchmark_seed)
             self.key, self.inputs = "scene_name", {k: np.asarray(v["occupancy"]) for k, v in b["scenes"].items()}
+            self.frames = {k: (np.asarray(v["min"], np.float64), float(v["voxel_size"])) for k, v in b["scenes"].items()}
         self.task = args.task
         self.fps = int(round(float(b["train"]["fps"])))
         self.rest = np.asarray(b["rest_joints"], np.float32)
@@ -432,7 +436,7 @@ class Sequences:
     grouped by W, the number of waypoint steps, so a batch shares its layout [text][W][K]."""
 
     def __init__(self, np, split, tokens, mean, std, fps, fpt, denoiser):
-        self.tokens, self.way, self.chunks, self.targets = [], [], [], []
+        self.tokens, self.way, self.chunks, self.targets, self.anchors = [], [], [], [], []
         for i, tr in enumerate(split["traj"]):
             n = (tr - mean) / std
             K = len(tokens[i])
@@ -440,6 +444,7 @@ class Sequences:
             self.way.append(np.ascontiguousarray(n[::fps]))
             self.chunks.append(edge_pad(np, n, K * fpt).reshape(K, fpt, -1))
             self.targets.append(denoiser_targets(np, denoiser, tr, K, fpt))
+            self.anchors.append(world_chunks(np, tr, K, fpt)[1].astype(np.float32))  # (K, dof), the denoiser's space
         self.texts = split["texts"]
         self.names = split.get("names")  # each motion's object / room (hoi, scene), or None
         self.buckets = {}
@@ -460,15 +465,17 @@ class Sequences:
         mask = np.zeros((len(idx), K), bool)
         ch = np.zeros((len(idx), K) + self.chunks[idx[0]].shape[1:], np.float32)
         tg = np.zeros_like(ch)
+        anchors = np.zeros((len(idx), K, ch.shape[-1]), np.float32)
         for b, i in enumerate(idx):
             k = len(self.tokens[i])
             tok[b, :k], mask[b, :k] = self.tokens[i], True
             ch[b, :k], ch[b, k:] = self.chunks[i], self.chunks[i][-1]
             tg[b, :k], tg[b, k:] = self.targets[i], self.targets[i][-1]
+            anchors[b, :k], anchors[b, k:] = self.anchors[i], self.anchors[i][-1]
         way = np.stack([self.way[i] for i in idx])
         names = [self.names[i] for i in idx] if self.names else None
         return (torch.from_numpy(way), torch.from_numpy(tok), torch.from_numpy(ch), torch.from_numpy(mask), captions,
-                names, torch.from_numpy(tg))
+                names, torch.from_numpy(tg), torch.from_numpy(anchors))
 
 
 def world_chunks(np, tr, K, fpt):
@@ -507,12 +514,14 @@ def text_features(model, captions):
     return model.text(captions)
 
 
-def sequence_losses(torch, F, model, seqs, batch, drop, noise_draws, remap, input_noise=0.0, conditions=None):
-    """Token cross-entropy, x0 MSE (normalised units) and token accuracy of one batch. remap: the
-    token head's class of every code (-1: a code the head does not have; never a training target):
-    cross-entropy over the tokens the head has, accuracy over all (an absent code counts as a miss).
-    conditions: Conditions (hoi / scene) turning the batch's object / room names into latents."""
-    way, tok, ch, mask, captions, names, tg = batch
+def sequence_losses(torch, F, model, seqs, batch, drop, noise_draws, remap, input_noise=0.0, conditions=None,
+                    obstacles=None):
+    """Token cross-entropy, x0 MSE (normalised units), token accuracy and the obstacle term (0 without
+    `obstacles`, an ObstacleTerm) of one batch. remap: the token head's class of every code (-1: a code
+    the head does not have; never a training target): cross-entropy over the tokens the head has,
+    accuracy over all (an absent code counts as a miss). conditions: Conditions (hoi / scene) turning
+    the batch's object / room names into latents."""
+    way, tok, ch, mask, captions, names, tg, anchors = batch
     feat = text_features(model, captions)
     latents = conditions(names) if conditions is not None else {}
     # the backbone's trajectory inputs get a little noise in training (at sampling they are the
@@ -542,8 +551,17 @@ def sequence_losses(torch, F, model, seqs, batch, drop, noise_draws, remap, inpu
     x0, cme = x0[valid].repeat(noise_draws, 1), cme[valid].repeat(noise_draws, 1)
     t = torch.randint(0, len(model.schedule.alphas_cumprod), (x0.shape[0],))
     x_t = model.q_sample(x0, t, torch.randn_like(x0))
-    mse = F.mse_loss(model.denoiser(x_t, cme, t, prev), x0)
-    return ce, mse, acc
+    pred = model.denoiser(x_t, cme, t, prev)
+    mse = F.mse_loss(pred, x0)
+    if obstacles is None:
+        return ce, mse, acc, torch.zeros(())
+    # the motion rows of `pred` (waypoint rows first in each sample's W + K layout), their anchors and rooms
+    motion = torch.cat([torch.zeros(B, W, dtype=torch.bool), torch.ones(B, K, dtype=torch.bool)], 1)[valid]
+    anc = torch.cat([torch.zeros(B, W, dof), anchors], 1)[valid][motion]
+    room = torch.arange(B)[:, None].expand(B, W + K)[valid][motion]
+    motion, anc, room = motion.repeat(noise_draws), anc.repeat(noise_draws, 1), room.repeat(noise_draws)
+    world = model.denoiser.chunk_to_world(pred[motion].reshape(-1, fpt, dof), anc[:, None, :])
+    return ce, mse, acc, obstacles.loss(torch, world[..., [0, 2]], [names[int(r)] for r in room])
 
 
 class ActiveHead:
@@ -577,6 +595,53 @@ class ActiveHead:
             self.full.bias[self.codes] = head.bias
         self.bb.token_head = self.full
         self.remap = torch.arange(self.bb.codes)  # the full head's classes are the codes
+
+
+class ObstacleTerm:
+    """--obstacle-weight (scene): the mean squared depth, in m^2, by which the denoiser's predicted root
+    positions (x, z of every motion-chunk frame, from its x0 at the sampled noise level) come inside a
+    margin around the room's furniture. Clearance: a 2-D distance field of the occupied columns (cells
+    occupied above 5 cm; scipy distance_transform_edt, metres), sampled bilinearly so it has a
+    gradient. The margin is the 1st percentile of the training walks' own pelvis clearance, so ground
+    truth is almost never penalised."""
+
+    def __init__(self, np, torch, data):
+        from scipy.ndimage import distance_transform_edt
+        self.fields = {}
+        for name, occ in data.inputs.items():
+            lo, vox = data.frames[name]
+            above = max(0, int(round((0.05 - lo[1]) / vox)))
+            foot = np.asarray(occ)[:, above:, :].any(axis=1)
+            field = (distance_transform_edt(~foot) * vox).astype(np.float32)
+            self.fields[name] = (torch.from_numpy(field), torch.tensor([lo[0], lo[2]], dtype=torch.float32), vox)
+        with torch.no_grad():
+            clear = [self.clearance(torch, data.train["names"][i], torch.from_numpy(tr[:, [0, 2]]))
+                     for i, tr in enumerate(data.train["traj"])]
+        self.margin = float(np.percentile(torch.cat(clear).numpy(), 1))
+        print(f"obstacle term: margin {self.margin:.3f} m (the training walks' 1st percentile of pelvis clearance)",
+              flush=True)
+
+    def clearance(self, torch, name, xz):
+        """(N, 2) world x, z -> (N,) metres to the nearest occupied column (cell centres at lo + (i + 0.5) v)."""
+        field, lo, vox = self.fields[name]
+        g = (xz - lo) / vox - 0.5
+        n = torch.tensor(field.shape, dtype=torch.float32) - 1
+        g = torch.minimum(torch.clamp(g, min=0.0), n)
+        i0 = torch.minimum(torch.floor(g), n - 1).long()
+        f = g - i0
+        a, c = i0[:, 0], i0[:, 1]
+        top = field[a, c] * (1 - f[:, 1]) + field[a, c + 1] * f[:, 1]
+        bottom = field[a + 1, c] * (1 - f[:, 1]) + field[a + 1, c + 1] * f[:, 1]
+        return top * (1 - f[:, 0]) + bottom * f[:, 0]
+
+    def loss(self, torch, xz, names):
+        """xz (N, frames, 2) and each row's room -> the mean squared intrusion into the margin."""
+        total = torch.zeros(())
+        for name in set(names):
+            rows = torch.tensor([k for k, r in enumerate(names) if r == name])
+            d = self.clearance(torch, name, xz[rows].reshape(-1, 2))
+            total = total + torch.relu(self.margin - d).pow(2).sum()
+        return total / (xz.shape[0] * xz.shape[1])
 
 
 class Conditions:
@@ -623,7 +688,7 @@ def np_unique(tokens):
     return np.unique(np.concatenate(tokens)).astype(np.int64)
 
 
-def train_sequences(np, torch, F, model, seqs, args, rng, remap, conditions=None):
+def train_sequences(np, torch, F, model, seqs, args, rng, remap, conditions=None, obstacles=None):
     params = [p for m in (model.text, model.backbone, model.denoiser) for p in m.parameters()]
     if conditions is not None:  # the encoder stays in eval mode (PointNet++'s BatchNorm: a fixed affine map)
         params += list(conditions.encoder().parameters())
@@ -634,23 +699,24 @@ def train_sequences(np, torch, F, model, seqs, args, rng, remap, conditions=None
         m.train()
     t0 = time.time()
     for epoch in range(args.epochs):
-        sums, count = np.zeros(3), 0
+        sums, count = np.zeros(4), 0
         for idx in seqs.batches(rng, args.batch_size):
             captions = [seqs.texts[i][int(rng.integers(0, len(seqs.texts[i])))] for i in idx]
             drop = torch.from_numpy(rng.random(len(idx)) < args.text_dropout)
             batch = seqs.batch(np, torch, idx, captions)
-            ce, mse, acc = sequence_losses(torch, F, model, seqs, batch, drop, args.noise_draws, remap,
-                                           args.input_noise, conditions)
-            loss = ce + args.x0_weight * mse
+            ce, mse, acc, obs = sequence_losses(torch, F, model, seqs, batch, drop, args.noise_draws, remap,
+                                                args.input_noise, conditions, obstacles)
+            loss = ce + args.x0_weight * mse + args.obstacle_weight * obs
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(params, 1.0)
             opt.step()
             sched.step()
-            sums += np.array([ce.item(), mse.item(), acc.item()]) * len(idx)
+            sums += np.array([ce.item(), mse.item(), acc.item(), obs.item()]) * len(idx)
             count += len(idx)
         m = sums / count
-        print(f"epoch {epoch + 1}/{args.epochs} token_ce {m[0]:.3f} x0_mse {m[1]:.4f} token_acc {m[2]:.3f} "
+        extra = f" obstacle {m[3] * 1e4:.3f} cm2" if obstacles is not None else ""
+        print(f"epoch {epoch + 1}/{args.epochs} token_ce {m[0]:.3f} x0_mse {m[1]:.4f} token_acc {m[2]:.3f}{extra} "
               f"({time.time() - t0:.0f} s)", flush=True)
     for m in (model.text, model.backbone, model.denoiser):
         m.eval()
@@ -663,7 +729,7 @@ def evaluate_sequences(np, torch, F, model, seqs, rng, remap, batch_size=64, con
     with torch.no_grad():
         for idx in seqs.batches(rng, batch_size):
             batch = seqs.batch(np, torch, idx, [seqs.texts[i][0] for i in idx])
-            ce, mse, acc = sequence_losses(torch, F, model, seqs, batch, None, 1, remap, conditions=conditions)
+            ce, mse, acc, _ = sequence_losses(torch, F, model, seqs, batch, None, 1, remap, conditions=conditions)
             sums += np.array([ce.item(), mse.item(), acc.item()]) * len(idx)
             count += len(idx)
     return sums / count
@@ -868,8 +934,13 @@ def train_both(np, torch, F, u, lfq, data, args, rng):
         dn.chunk_std.copy_(torch.from_numpy(cs))
     train_seq = Sequences(np, data.train, train_tok, mean, std, data.fps, fpt, dn)
     conditions = Conditions(np, torch, model, data) if args.task != "t2m" else None
+    obstacles = None
+    if args.obstacle_weight > 0:
+        if args.task != "scene" or dn.trajectory != "chunk_relative":
+            raise SystemExit("train_unihm: --obstacle-weight needs --task scene and --trajectory chunk_relative")
+        obstacles = ObstacleTerm(np, torch, data)
     with ActiveHead(torch, model.backbone, train_tok) as head:
-        seq_time = train_sequences(np, torch, F, model, train_seq, args, rng, head.remap, conditions)
+        seq_time = train_sequences(np, torch, F, model, train_seq, args, rng, head.remap, conditions, obstacles)
 
     # for the record: teacher-forced scores of 512 training motions and the held-out test split
     known = torch.full((vae.num_codes,), -1, dtype=torch.long)
