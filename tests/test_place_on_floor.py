@@ -167,6 +167,18 @@ def test_amend_tool_refuses_what_needs_retraining(tmp_path):
     r = subprocess.run(tool + ["denoiser.dof=12"], capture_output=True, text=True)
     assert r.returncode == 2 and "denoiser.dof" in r.stderr and str(path) in r.stderr
     assert path.read_bytes() == T2M.read_bytes()  # nothing written
+    for bad, key in (("sampler.floor_height=nan", "sampler.floor_height"), ("sampler.floor_height=level", "level"),
+                     ("sampler.floor_height", "KEY=VALUE")):
+        r = subprocess.run(tool + [bad], capture_output=True, text=True)
+        assert r.returncode == 2 and key in r.stderr, (bad, r.stderr)
+    for size in (4, 100):  # truncated: inside the header length, inside the header
+        short = tmp_path / f"short{size}.safetensors"
+        short.write_bytes(T2M.read_bytes()[:size])
+        r = subprocess.run([sys.executable, str(ROOT / "tools" / "amend_unihm_metadata.py"), str(short),
+                            "sampler.floor_height=0"], capture_output=True, text=True)
+        assert r.returncode == 2 and str(short) in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert short.read_bytes() == T2M.read_bytes()[:size]
+    assert path.read_bytes() == T2M.read_bytes()
     r = subprocess.run(tool + ["sampler.guidance_scale=1.5", "--note", "test"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     before, _ = safetensors_io.load_file(str(T2M))

@@ -6,13 +6,16 @@
 For a setting that needs no retraining (sampler.*: guidance scale, floor height). Every tensor keeps its
 dtype and bytes (checked by reading the written file back); the change is recorded in the metadata key
 training.amendments (a JSON list of {date, set, note}), so the file says it was edited after training.
-The new file is written beside it, read back, then renamed over it. Bad input (unreadable file, a key=value without '=', a key outside
-sampler.*) exits 2 naming the file and the key; nothing is written then.
+The new file is written beside it, read back, then renamed over it. Bad input (unreadable or truncated
+file, a key=value without '=', a key outside sampler.*, a value that is not a finite number) exits 2
+naming the file and the key; nothing is written then.
 """
 import argparse
 import datetime
 import json
+import math
 import os
+import struct
 import pathlib
 import sys
 
@@ -32,6 +35,13 @@ def parse_assignments(path, items):
             fail(path, item, "expected KEY=VALUE")
         if not key.startswith("sampler."):
             fail(path, key, "only sampler.* settings can change without retraining")
+        # every sampler.* setting is a number or a comma-separated list of numbers (rest_joints)
+        try:
+            numbers = [float(x) for x in value.split(",")]
+        except ValueError:
+            numbers = []
+        if not numbers or not all(math.isfinite(x) for x in numbers):
+            fail(path, key, f"'{value}' is not a finite number (or a comma-separated list of them)")
         out[key] = value
     return out
 
@@ -49,7 +59,7 @@ def main():
     changes = parse_assignments(args.file, args.set)
     try:
         tensors, meta = safetensors_io.load_file(args.file)
-    except (OSError, ValueError, KeyError) as e:
+    except (OSError, ValueError, KeyError, struct.error) as e:  # unreadable, truncated, bad header
         fail(args.file, "", f"cannot read as safetensors ({e})")
     meta = dict(meta or {})
     history = json.loads(meta.get("training.amendments", "[]"))
