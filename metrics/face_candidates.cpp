@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include <Eigen/Geometry>
 
@@ -33,6 +34,21 @@ void TriangleSoup::assign(const Eigen::Ref<const Eigen::Matrix<float, Eigen::Dyn
     ball_[4 * f] = m.x(), ball_[4 * f + 1] = m.y(), ball_[4 * f + 2] = m.z();
     ball_[4 * f + 3] = r * (1 + 1e-9) + 1e-12;
   }
+  box_.resize(6 * static_cast<std::size_t>(faces.rows()));
+  thin_.resize(static_cast<std::size_t>(faces.rows()));
+  for (Eigen::Index f = 0; f < faces.rows(); ++f) {
+    for (int a = 0; a < 3; ++a) {
+      const float u = vertices(faces(f, 0), a), v = vertices(faces(f, 1), a), w = vertices(faces(f, 2), a);
+      box_[6 * f + a] = std::min({u, v, w});
+      box_[6 * f + 3 + a] = std::max({u, v, w});
+    }
+    const unsigned u = static_cast<unsigned>(f);
+    const Eigen::Vector3d a = vertex(u, 0), b = vertex(u, 1), c = vertex(u, 2);
+    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    const double twice_area = (b - a).cross(c - a).norm();  // height on the longest edge: twice_area / longest
+    thin_[f] = longest2 > kThinAspect * twice_area;  // longest / height > kThinAspect (or no area)
+  }
+  any_thin_ = std::find(thin_.begin(), thin_.end(), 1) != thin_.end();
 }
 
 Eigen::Vector3d TriangleSoup::offset(const Eigen::Vector3d& p, unsigned face) const {
@@ -113,8 +129,10 @@ Eigen::Vector3d CellGrid::centre(long long index) const {
 void FaceCandidates::reset(const Eigen::Vector3d& centre, double centre_distance) {
   centre_ = centre;
   max_dist_ = centre_distance;
+  centre_dist_ = centre_distance;
   tiny_ = 1e-8 * (1.0 + centre.cwiseAbs().maxCoeff() + centre_distance);
-  blocks_.clear(), face_.clear();
+  blocks_.clear(), face_.clear(), boxes_.clear(), group_box_.clear();
+  boxed_ = false;
 }
 
 void FaceCandidates::add_within(const unsigned* faces, const Eigen::Vector3d* offsets, std::size_t count, double radius) {
@@ -186,7 +204,20 @@ void FaceCandidates::add_within(const unsigned* faces, const Eigen::Vector3d* of
   blocks_.resize(4 * kLanes * ((used + kLanes - 1) / kLanes));
 }
 
-void FaceCandidates::finish() {
+void FaceCandidates::add_boxed(const unsigned* faces, std::size_t count, double radius) {
+  boxed_ = true;
+  face_.insert(face_.end(), faces, faces + count);
+  max_dist_ = std::max(max_dist_, radius);
+}
+
+void FaceCandidates::finish(const TriangleSoup& tris) {
+  const std::size_t real = face_.size();
+  if (boxed_) {
+    if (real == 0) return;
+    face_.resize((real + kLanes - 1) / kLanes * kLanes, face_.back());
+    write_boxes(tris, real);
+    return;
+  }
   // Padding: a huge finite distance along g = x, so both bounds are huge (the upper one overflows
   // to +inf, never NaN) and the entry never survives nor bounds anything.
   while (face_.size() % kLanes) {
@@ -194,6 +225,62 @@ void FaceCandidates::finish() {
     float* block = blocks_.data() + blocks_.size() - 4 * kLanes;
     block[k] = 1e30f, block[kLanes + k] = 1.0f, block[2 * kLanes + k] = block[3 * kLanes + k] = 0.0f;
     face_.push_back(face_.back());
+  }
+}
+
+namespace {
+
+// x rounded to a float no larger (down) or no smaller (up) than x.
+[[maybe_unused]] float round_down(double x) {  // the portable build's box writer
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+[[maybe_unused]] float round_up(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+
+// limit^2, rounded up: the double product of two floats is exact, and the factor covers the one
+// rounding to float (at most 2^-24 relative).
+float square_up(float limit) { return static_cast<float>(static_cast<double>(limit) * limit * (1 + 1e-7)); }
+
+}  // namespace
+
+// Each candidate's box minus the centre, rounded outwards so that the stored box holds the face
+// (the centre is a float: the differences are exact before rounding); padding gets a box far away
+// (its bound is +inf). Then each block's union of its real faces' boxes, into group_box_.
+void FaceCandidates::write_boxes(const TriangleSoup& tris, std::size_t real) {
+  const std::size_t nblocks = face_.size() / kLanes, ngroups = (nblocks + kLanes - 1) / kLanes;
+  boxes_.assign(kBoxRows * kLanes * nblocks, 1e30f);
+  group_box_.assign(kBoxRows * kLanes * ngroups, 1e30f);
+  for (std::size_t b = 0; b < nblocks; ++b) {
+    float* box = boxes_.data() + kBoxRows * kLanes * b;
+    const int live = static_cast<int>(std::min<std::size_t>(kLanes, real - kLanes * b));
+#if defined(__AVX512F__)
+    const __mmask16 mask = static_cast<__mmask16>((1u << live) - 1);
+    const __m512i six = _mm512_mullo_epi32(_mm512_maskz_loadu_epi32(mask, face_.data() + kLanes * b), _mm512_set1_epi32(6));
+    const __m512 far = _mm512_set1_ps(1e30f);
+    for (int a = 0; a < 3; ++a) {
+      const __m512 c = _mm512_set1_ps(static_cast<float>(centre_[a]));
+      const __m512 lo = _mm512_mask_i32gather_ps(c, mask, _mm512_add_epi32(six, _mm512_set1_epi32(a)), tris.box(0), 4);
+      const __m512 hi = _mm512_mask_i32gather_ps(c, mask, _mm512_add_epi32(six, _mm512_set1_epi32(3 + a)), tris.box(0), 4);
+      _mm512_storeu_ps(box + a * kLanes, _mm512_mask_sub_round_ps(far, mask, lo, c, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC));
+      _mm512_storeu_ps(box + (3 + a) * kLanes, _mm512_mask_sub_round_ps(far, mask, hi, c, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC));
+    }
+#else
+    for (int j = 0; j < live; ++j) {
+      const float* face_box = tris.box(face_[kLanes * b + j]);
+      for (int a = 0; a < 3; ++a) {
+        box[a * kLanes + j] = round_down(static_cast<double>(face_box[a]) - centre_[a]);
+        box[(3 + a) * kLanes + j] = round_up(static_cast<double>(face_box[3 + a]) - centre_[a]);
+      }
+    }
+#endif
+    float* g = group_box_.data() + kBoxRows * kLanes * (b / kLanes) + b % kLanes;
+    for (int a = 0; a < 3; ++a) {
+      g[a * kLanes] = *std::min_element(box + a * kLanes, box + a * kLanes + live);
+      g[(3 + a) * kLanes] = *std::max_element(box + (3 + a) * kLanes, box + (3 + a) * kLanes + live);
+    }
   }
 }
 
@@ -225,6 +312,21 @@ unsigned below(const float* block, float ex, float ey, float ez, float limit) {
                                                    _mm512_mul_ps(_mm512_loadu_ps(block + 48), _mm512_set1_ps(ez))));
   return _mm512_cmp_ps_mask(_mm512_add_ps(_mm512_loadu_ps(block), s), _mm512_set1_ps(limit), _CMP_LE_OQ);
 }
+// Squared distances from e to the sixteen boxes of six rows (low x, y, z, high x, y, z).
+__m512 box_gaps2(const float* rows, float ex, float ey, float ez) {
+  const __m512 zero = _mm512_setzero_ps();
+  auto gap = [&](int a, float v) {  // how far v lies outside [low, high] on axis a
+    const __m512 vv = _mm512_set1_ps(v);
+    return _mm512_max_ps(_mm512_max_ps(_mm512_sub_ps(_mm512_loadu_ps(rows + 16 * a), vv),
+                                       _mm512_sub_ps(vv, _mm512_loadu_ps(rows + 16 * (a + 3)))), zero);
+  };
+  const __m512 gx = gap(0, ex), gy = gap(1, ey), gz = gap(2, ez);
+  return _mm512_fmadd_ps(gx, gx, _mm512_fmadd_ps(gy, gy, _mm512_mul_ps(gz, gz)));
+}
+// The lanes whose box is within sqrt(limit2) of e.
+unsigned boxes_within(const float* rows, float ex, float ey, float ez, float limit2) {
+  return _mm512_cmp_ps_mask(box_gaps2(rows, ex, ey, ez), _mm512_set1_ps(limit2), _CMP_LE_OQ);
+}
 #else
 float min_upper2(const float* blocks, std::size_t nblocks, float ex, float ey, float ez) {
   float best[FaceCandidates::kLanes];
@@ -243,12 +345,30 @@ unsigned below(const float* block, float ex, float ey, float ez, float limit) {
     mask |= static_cast<unsigned>(block[j] + (block[16 + j] * ex + block[32 + j] * ey + block[48 + j] * ez) <= limit) << j;
   return mask;
 }
+void box_gaps2(const float* rows, float ex, float ey, float ez, float* g2) {
+  const float e[3] = {ex, ey, ez};
+  for (int j = 0; j < 16; ++j) {
+    g2[j] = 0;
+    for (int a = 0; a < 3; ++a) {
+      const float g = std::max(std::max(rows[16 * a + j] - e[a], e[a] - rows[16 * (a + 3) + j]), 0.0f);
+      g2[j] += g * g;
+    }
+  }
+}
+unsigned boxes_within(const float* rows, float ex, float ey, float ez, float limit2) {
+  float g2[16];
+  box_gaps2(rows, ex, ey, ez, g2);
+  unsigned mask = 0;
+  for (int j = 0; j < 16; ++j) mask |= static_cast<unsigned>(g2[j] <= limit2) << j;
+  return mask;
+}
 #endif
 
 }  // namespace
 
 double FaceCandidates::refine(const FaceCandidates& parent, const Eigen::Vector3d& c, double h, const TriangleSoup& tris,
                               std::vector<unsigned>& ids, std::vector<Eigen::Vector3d>& offsets) {
+  if (parent.boxed_) throw std::logic_error("FaceCandidates::refine: box lists are not refined");
   const std::size_t nblocks = parent.face_.size() / kLanes;
   const Eigen::Vector3d e = c - parent.centre_;
   const float ex = static_cast<float>(e.x()), ey = static_cast<float>(e.y()), ez = static_cast<float>(e.z());
@@ -268,11 +388,16 @@ double FaceCandidates::refine(const FaceCandidates& parent, const Eigen::Vector3
   for (const auto& o : offsets) dc = std::min(dc, o.norm());
   reset(c, dc);
   add_within(ids.data(), offsets.data(), ids.size(), dc + slack);
-  finish();
+  finish(tris);
   return dc;
 }
 
 double FaceCandidates::nearest(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap, SurfaceHint& hint) const {
+  return has_boxes() ? scan<true>(p, tris, cap, hint) : scan<false>(p, tris, cap, hint);
+}
+
+template <bool kBoxed>
+double FaceCandidates::scan(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap, SurfaceHint& hint) const {
   static_assert(kLanes == 16, "the kernels work on blocks of 16 floats");
   const std::size_t nblocks = face_.size() / kLanes;
   const Eigen::Vector3d e = p - centre_;
@@ -285,7 +410,10 @@ double FaceCandidates::nearest(const Eigen::Vector3d& p, const TriangleSoup& tri
   double best2 = std::numeric_limits<double>::infinity();
   double limit;
   if (hint.valid) {  // a point on the surface (the previous point's nearest): a tight start
+    // (Measuring the previous point's nearest face first was tried: slower on all three benchmarks.)
     limit = std::min((p - hint.point).norm(), cap) + tol;
+  } else if (kBoxed) {  // d(p) <= d(c) + |p - c|
+    limit = std::min(centre_dist_ + e.norm(), cap) + tol;
   } else {
     const float ub2 = min_upper2(blocks_.data(), nblocks, ex, ey, ez);
     limit = std::min(std::sqrt(static_cast<double>(std::max(ub2, 0.0f))), cap) + tol;
@@ -304,6 +432,24 @@ double FaceCandidates::nearest(const Eigen::Vector3d& p, const TriangleSoup& tri
     limit = std::min(std::sqrt(best2), cap) + tol;
     np = 0;
   };
+  if constexpr (kBoxed) {
+    // Sixteen blocks' boxes at a time: only blocks whose box is within the limit are scanned (a
+    // block's faces lie close together, as the BVH query found them), each at the limit of the moment.
+    // (Measured slower on the chair: the block with the nearest box first; or all faces within the
+    // starting limit gathered, those with the smallest box distances measured first.)
+    for (std::size_t g = 0; g < group_box_.size() / (kBoxRows * kLanes); ++g) {
+      float lim = static_cast<float>(limit), lim2 = square_up(lim);
+      for (unsigned live = boxes_within(group_box_.data() + kBoxRows * kLanes * g, ex, ey, ez, lim2); live; live &= live - 1) {
+        const std::size_t b = kLanes * g + __builtin_ctz(live);
+        for (unsigned mask = boxes_within(boxes_.data() + kBoxRows * kLanes * b, ex, ey, ez, lim2); mask; mask &= mask - 1) {
+          pending[np++] = face_[kLanes * b + __builtin_ctz(mask)];
+          if (np == W) flush(), lim = static_cast<float>(limit), lim2 = square_up(lim);
+        }
+      }
+    }
+    if (np) flush();
+    return std::min(std::sqrt(best2), cap);
+  }
   // Four blocks per step against the same limit (a limit tightened mid-step only lets a few more
   // faces through to the exact test): most steps have no survivor at all.
   for (std::size_t b = 0; b < nblocks; b += 4) {

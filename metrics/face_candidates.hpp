@@ -12,6 +12,14 @@
 // smallest upper bound over the candidates, one float SIMD pass); only faces whose lower bound is
 // below the best so far get the exact double point-triangle test. The bounds carry a float-rounding
 // slack, so the answer is the exact minimum over all faces.
+//
+// Meshes with slivers (TriangleSoup::thin: the long side faces and cap fans of finely tessellated
+// cylinders, common in furniture models) take box lists instead: the lower bound is the distance
+// from p to the face's bounding box, which for a sliver is nearly its distance, while its half-space
+// bound lets hundreds of neighbours through. A box list needs no exact distance to build, and whole
+// blocks of sixteen faces are skipped by their union box. On the benchmark's chair (19,944 faces)
+// this took the signed distance of 1.26 M points from 1.16 s to 0.50 s; the icosphere and torus
+// (no slivers) keep the half-space lists, on which box lists were 2x and 1.4x slower.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -33,6 +41,13 @@ class TriangleSoup {
   void distances2(const Eigen::Vector3d& p, const unsigned* faces, std::size_t count, double* out) const;
   // Offsets p - q (q the closest point) to `count` faces, as point_triangle_offset gives them.
   void offsets(const Eigen::Vector3d& p, const unsigned* faces, std::size_t count, Eigen::Vector3d* out) const;
+  // The face's bounding box: lowest x, y, z, then highest (exact: the vertices are floats).
+  const float* box(unsigned face) const { return box_.data() + 6 * static_cast<std::size_t>(face); }
+  // A sliver: its longest edge more than kThinAspect times its height on that edge (or no area).
+  // Its bounding box is then a far tighter bound than the half-space the candidate lists keep.
+  static constexpr double kThinAspect = 8;
+  bool thin(unsigned face) const { return thin_[face] != 0; }
+  bool any_thin() const { return any_thin_; }
   // True when the face's bounding ball (centroid, farthest vertex) lies entirely beyond radius of p.
   bool beyond(const Eigen::Vector3d& p, unsigned face, double radius) const {
     const double* b = ball_.data() + 4 * static_cast<std::size_t>(face);
@@ -45,6 +60,9 @@ class TriangleSoup {
   std::vector<double> xyz_;
   std::vector<std::uint8_t> flat_;  // 1: zero-area face (cross product exactly 0), edges only
   std::vector<double> ball_;  // centroid and radius (inflated by 1e-9 relative for rounding)
+  std::vector<float> box_;
+  std::vector<std::uint8_t> thin_;
+  bool any_thin_ = false;
 };
 
 // A cubic grid over a box; cells are addressed by a flat index (x major, then y, then z).
@@ -66,13 +84,18 @@ struct CellGrid {
 class FaceCandidates {
  public:
   static constexpr int kLanes = 16;  // one AVX-512 register of floats; padding makes whole blocks
+  static constexpr int kBoxRows = 6;  // floats per candidate in a block of boxes_
 
   // Starts a cell at centre c whose exact distance to the surface is centre_distance.
   void reset(const Eigen::Vector3d& centre, double centre_distance);
   // Adds the faces whose offset c - q (q the face's closest point to c, as TriangleSoup::offsets
   // gives it) is at most radius long.
   void add_within(const unsigned* faces, const Eigen::Vector3d* offsets, std::size_t count, double radius);
-  void finish();  // pads to whole blocks
+  // Adds faces for a list bounded by their boxes alone (meshes with thin faces, see boxes_); the
+  // faces are at most radius from the centre.
+  void add_boxed(const unsigned* faces, std::size_t count, double radius);
+  void finish(const TriangleSoup& tris);  // pads to whole blocks (and writes the boxes of a box list)
+  bool has_boxes() const { return boxed_; }
   std::size_t size() const { return face_.size(); }
   const Eigen::Vector3d& centre() const { return centre_; }
 
@@ -94,11 +117,23 @@ class FaceCandidates {
  private:
   Eigen::Vector3d centre_ = Eigen::Vector3d::Zero();
   double max_dist_ = 0;
+  double centre_dist_ = 0;
+  bool boxed_ = false;
   double tiny_ = 0;
   // Blocks of kLanes candidates: kLanes distances L, then kLanes each of g.x, g.y, g.z. (Sorting
   // them by L for an early exit was measured slower: the sort costs more than the exit saves.)
   std::vector<float> blocks_;
+  // Box lists instead (meshes with a thin face, TriangleSoup::thin): the blocks' faces' bounding
+  // boxes relative to the centre (low x, y, z, high x, y, z; rounded outwards), the lower bound.
+  // For the long slivers of a finely tessellated cylinder the half-space bound lets hundreds through
+  // to the exact test, the box only the few nearest, and a box needs no exact distance to build.
+  // group_box_: each block's box (the union of its faces'), sixteen blocks per group as six rows of
+  // sixteen, so that whole blocks are skipped at once.
+  std::vector<float> boxes_, group_box_;
   std::vector<unsigned> face_;
+  void write_boxes(const TriangleSoup& tris, std::size_t real);
+  template <bool kBoxed>
+  double scan(const Eigen::Vector3d& p, const TriangleSoup& tris, double cap, SurfaceHint& hint) const;
   std::vector<float> stage_;  // add_within's scratch
 };
 

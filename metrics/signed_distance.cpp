@@ -306,6 +306,10 @@ void FieldCore::collect_candidates(const Vec3d& c, double radius, FaceCandidates
   RTCPointQuery query{static_cast<float>(c.x()), static_cast<float>(c.y()), static_cast<float>(c.z()), 0.0f,
                       static_cast<float>(radius * (1.0 + 1e-6) + 1e-9)};
   rtcPointQuery(scene, &query, &context, collect_callback, &state);
+  if (tris.any_thin()) {  // a box list: no exact distances needed (face_candidates.hpp)
+    out.add_boxed(st.ids.data(), st.ids.size(), radius);
+    return;
+  }
   st.offsets.resize(st.ids.size());  // exact offsets, eight faces at a time
   tris.offsets(c, st.ids.data(), st.ids.size(), st.offsets.data());
   out.add_within(st.ids.data(), st.offsets.data(), st.ids.size(), radius);
@@ -464,10 +468,10 @@ void FieldCore::run_node(QueryNode& node, unsigned* ids, float* xyz, std::size_t
   if (!node.listed) {  // only cells get here: octants are listed when made
     list.reset(node.c, node.dc);
     collect_candidates(node.c, node.dc + 2 * node.hd * (1 + 1e-6) + 1e-6 * (node.c.cwiseAbs().maxCoeff() + node.hd), list, st);
-    list.finish();
+    list.finish(tris);
     node.listed = true;
   }
-  if (m > kSplit && node.depth < kMaxDepth) {
+  if (m > kSplit && node.depth < kMaxDepth && !list.has_boxes()) {  // box lists: refining was measured slower
     // Counting sort of the unsettled points by octant, then each octant in turn.
     auto octant = [&](std::size_t k) {
       return (xyz[3 * k] >= node.c.x() ? 4 : 0) + (xyz[3 * k + 1] >= node.c.y() ? 2 : 0) + (xyz[3 * k + 2] >= node.c.z() ? 1 : 0);

@@ -353,6 +353,15 @@ Points3f stack(const Points3f& a, const Points3f& b) {
   return out;
 }
 
+// The signed distances computed on `threads` OpenMP threads (the setting restored after).
+Eigen::VectorXf signed_distance_on(int threads, const SignedDistanceField& f, const Points3f& p) {
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  Eigen::VectorXf out = signed_distance(f, p);
+  omp_set_num_threads(saved);
+  return out;
+}
+
 // Distances against the brute force over every face, signs against the per-point ray parity of
 // inside() (which never uses the cell signs).
 void check_against_brute_force(const SignedDistanceField& field, const Points3f& p, double tol) {
@@ -511,13 +520,67 @@ TEST_CASE("cells: crowded cells split into octants; same answers as the brute fo
   const SignedDistanceField torus(unihm::torus_mesh(0.3f, 0.1f, 32, 12));
   Points3f p = uniform_points(30000, -0.1f, 0.1f, 81);
   p.col(0).array() += 0.3f;
-  const int saved = omp_get_max_threads();
-  Eigen::VectorXf s[2];
-  for (int t = 0; t < 2; ++t) {
-    omp_set_num_threads(t + 1);
-    s[t] = signed_distance(torus, p);
-  }
-  omp_set_num_threads(saved);
-  CHECK(std::memcmp(s[0].data(), s[1].data(), sizeof(float) * s[0].size()) == 0);
+  const Eigen::VectorXf one = signed_distance_on(1, torus, p);
+  CHECK(std::memcmp(one.data(), signed_distance_on(2, torus, p).data(), sizeof(float) * one.size()) == 0);
   check_against_brute_force(torus, p, 1e-6);
+}
+
+namespace {
+
+// A chair in the bench's shape (seat and back boxes, legs and back posts as cylinders) with coarser
+// cylinders: their sides and caps are slivers, so the mesh takes the box lists.
+TriangleMesh sliver_chair(int segments) {
+  std::vector<TriangleMesh> parts;
+  for (float x : {-0.2f, 0.2f})
+    for (float z : {-0.2f, 0.2f}) parts.push_back(unihm::cylinder_mesh(0.02f, 0.2125f, segments, Eigen::Vector3f(x, 0.2125f, z)));
+  for (float x : {-0.2f, 0.2f}) parts.push_back(unihm::cylinder_mesh(0.015f, 0.25f, segments, Eigen::Vector3f(x, 0.725f, -0.215f)));
+  parts.push_back(unihm::box_mesh(Eigen::Vector3f(0.46f, 0.05f, 0.46f), Eigen::Vector3f(0.0f, 0.45f, 0.0f)));
+  parts.push_back(unihm::box_mesh(Eigen::Vector3f(0.36f, 0.3f, 0.03f), Eigen::Vector3f(0.0f, 0.8f, -0.215f)));
+  return unihm::merge_meshes(parts);
+}
+
+bool any_thin(const TriangleMesh& m) {
+  unihm::TriangleSoup soup;
+  soup.assign(m.vertices, m.faces);
+  return soup.any_thin();
+}
+
+}  // namespace
+
+TEST_CASE("thin faces: slivers are flagged, regular tessellations are not", "[sdf][sdf_cells]") {
+  CHECK(any_thin(sliver_chair(120)));
+  CHECK_FALSE(any_thin(unihm::torus_mesh(0.3f, 0.1f, 64, 24)));
+  CHECK_FALSE(any_thin(unihm::icosphere_mesh(0.4f, 3)));
+  CHECK_FALSE(any_thin(unihm::box_mesh(Eigen::Vector3f(1.0f, 1.0f, 1.0f))));
+  TriangleMesh one;
+  one.vertices.resize(3, 3);
+  one.vertices << 0, 0, 0, 1, 0, 0, 0.5f, 0.1f, 0;  // longest edge 1, height 0.1 on it: aspect 10 > 8
+  one.faces.resize(1, 3);
+  one.faces << 0, 1, 2;
+  CHECK(any_thin(one));
+  one.vertices(2, 1) = 0.2f;  // aspect 5
+  CHECK_FALSE(any_thin(one));
+}
+
+TEST_CASE("cells, box lists: a chair of slivers against the brute force, on 1 and 2 threads, capped", "[sdf][sdf_cells]") {
+  const SignedDistanceField chair(sliver_chair(120));
+  REQUIRE(any_thin(chair.mesh()));
+  // Points around it (most far: box lists of many faces), near the surface (1 cm, 0.2 mm: the box
+  // bound against the exact test) and far outside the grid.
+  Points3f around = uniform_points(3000, -0.4f, 1.1f, 91);
+  const Points3f p = stack(stack(around, near_surface_points(chair.mesh(), 2500, 0.01f, 92)),
+                           near_surface_points(chair.mesh(), 2500, 2e-4f, 93));
+  check_against_brute_force(chair, p, 1e-6);
+  const Eigen::VectorXf s[2] = {signed_distance_on(1, chair, p), signed_distance_on(2, chair, p)};
+  CHECK(std::memcmp(s[0].data(), s[1].data(), sizeof(float) * s[0].size()) == 0);
+  SignedDistanceOptions capped;
+  capped.max_distance = 0.05f;
+  const Eigen::VectorXf c = signed_distance(chair, p, capped);
+  int limited = 0;
+  for (Eigen::Index i = 0; i < p.rows(); ++i) {
+    REQUIRE(std::abs(c[i]) == std::min(std::abs(s[0][i]), 0.05f));
+    if (std::abs(c[i]) < 0.05f) REQUIRE(c[i] == s[0][i]);
+    limited += std::abs(s[0][i]) > 0.05f;
+  }
+  CHECK(limited > 1000);
 }
