@@ -316,9 +316,13 @@ GaussianStats gaussian_stats(const ConstRowsF& activations) {
     const Eigen::Index c0 = blk * kBlock;
     const Eigen::Index c1 = std::min(d, c0 + kBlock);
     column_means(data, n, d, c0, c1, stats.mu.data(), mean.data());
-    for (Eigen::Index r = 0; r < n; ++r) {
-      const float* row = data + r * d;
-      for (Eigen::Index c = c0; c < c1; ++c) xc(r, c) = static_cast<double>(row[c]) - mean[c];
+    // Eight rows at a time, so each column's writes fill whole cache lines of the column-major copy.
+    for (Eigen::Index r0 = 0; r0 < n; r0 += 8) {
+      const Eigen::Index r1 = std::min(n, r0 + 8);
+      for (Eigen::Index c = c0; c < c1; ++c) {
+        double* out = &xc(r0, c);
+        for (Eigen::Index r = r0; r < r1; ++r) out[r - r0] = static_cast<double>(data[r * d + c]) - mean[c];
+      }
     }
   }
   // A float32 sum in float64 cannot overflow, so a mean is finite exactly when its column is.
