@@ -46,14 +46,17 @@ def t2m_pairs():
 
 
 def test_committed_files_declare_the_benchmark_floor():
-    """Every committed file has the floor: the t2m and scene files by an amendment after training
-    (tools/amend_unihm_metadata.py), the HOI file from its training (tools/train_unihm.py --floor-height)."""
-    for path in (T2M, HOI, WEIGHTS / "unihm_synthetic_scene.safetensors"):
+    """Every committed file has the floor: the t2m file by an amendment after training
+    (tools/amend_unihm_metadata.py), the HOI and scene files from their training (tools/train_unihm.py
+    --floor-height)."""
+    scene = WEIGHTS / "unihm_synthetic_scene.safetensors"
+    for path in (T2M, HOI, scene):
         c = unihm_eval.Sampler(path).config
         assert c["floor_height"] == 0.0, path
         meta = c["metadata"]
-        if path == HOI:
+        if path in (HOI, scene):
             assert json.loads(meta["training.args"])["floor_height"] == 0.0
+            assert "training.amendments" not in meta, path
             continue
         amendments = json.loads(meta["training.amendments"])
         assert amendments[-1]["set"] == {"sampler.floor_height": "0.0"}, path

@@ -11,7 +11,8 @@ safetensors file `unihm-eval sample` and unihm_eval.Sampler load. --task picks t
     /usr/bin/python3 tools/train_unihm.py --build-dir build            # t2m, the committed file
     /usr/bin/python3 tools/train_unihm.py --build-dir build --task hoi \
         --vae-from model/weights/unihm_synthetic_hoi.safetensors   # the committed HOI file (its VAE kept)
-    /usr/bin/python3 tools/train_unihm.py --build-dir build --task scene
+    /usr/bin/python3 tools/train_unihm.py --build-dir build --task scene \
+        --vae-from model/weights/unihm_synthetic_scene.safetensors # the committed scene file (its VAE kept)
 
 Reproducible: one --seed drives initialisation, data order, crops, noise and text dropout (torch on CPU,
 fixed thread count). Only the TRAIN split of the benchmark (--benchmark-seed, the demo's generator seed)
@@ -20,7 +21,8 @@ only used at the end, for the record (VAE joint error, token accuracy).
 
 Times on the shared 2-core development machine (--threads 1; two threads ran several times slower there),
 each with other work beside it: t2m 1935 s (24576 motions; an earlier run 4032 s), hoi 1067 s
-(phase 2 of 3600 motions; its VAE, 1200 motions, took 143 s), scene 464 s (107 + 328). Two phases (docs/protocol.md 6,
+(phase 2 of 3600 motions; its VAE, 1200 motions, took 143 s), scene 1795 s
+(phase 2 of 7200 motions; its VAE, 1200 motions, took 107 s). Two phases (docs/protocol.md 6,
 unihm_spec.md):
   1. LFQ-VAE on body_pose (T, 63): L2 reconstruction (radians) + LFQ commitment + entropy terms, on
      random crops whose length (a multiple of 8 frames) varies per batch, so the attention layer sees
@@ -66,7 +68,9 @@ TASK_DEFAULTS = {
     # stayed at ~0.2 m, so the sampled root jumped ~0.3 m where chunks meet: a heavier x0 term and
     # noisy trajectory inputs (the backbone sees its own imperfect chunks when sampling)
     # (the FK and floor terms of the VAE did not help here: validation FID 1.63 vs 1.40, R@3 0.120 vs 0.117)
-    "scene": {"out": str(ROOT / "model/weights/unihm_synthetic_scene.safetensors"), "train_motions": 1200,
+    # the committed scene file (2026-12-24: 7200 motions) took its VAE from the 1200-motion file of
+    # 2026-12-20 with --vae-from; the same command with --vae-from the committed file reproduces it
+    "scene": {"out": str(ROOT / "model/weights/unihm_synthetic_scene.safetensors"), "train_motions": 7200,
               "test_motions": 128, "vae_epochs": 12, "epochs": 24, "entropy_weight": 0.15, "x0_weight": 6.0,
               "input_noise": 0.05, "guidance": 2.5, "fk_weight": 0.0, "floor_weight": 0.0},
 }
