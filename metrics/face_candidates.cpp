@@ -35,7 +35,7 @@ void TriangleSoup::assign(const Eigen::Ref<const Eigen::Matrix<float, Eigen::Dyn
     ball_[4 * f + 3] = r * (1 + 1e-9) + 1e-12;
   }
   box_.resize(6 * static_cast<std::size_t>(faces.rows()));
-  thin_.resize(static_cast<std::size_t>(faces.rows()));
+  any_thin_ = false;
   for (Eigen::Index f = 0; f < faces.rows(); ++f) {
     for (int a = 0; a < 3; ++a) {
       const float u = vertices(faces(f, 0), a), v = vertices(faces(f, 1), a), w = vertices(faces(f, 2), a);
@@ -46,9 +46,8 @@ void TriangleSoup::assign(const Eigen::Ref<const Eigen::Matrix<float, Eigen::Dyn
     const Eigen::Vector3d a = vertex(u, 0), b = vertex(u, 1), c = vertex(u, 2);
     const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
     const double twice_area = (b - a).cross(c - a).norm();  // height on the longest edge: twice_area / longest
-    thin_[f] = longest2 > kThinAspect * twice_area;  // longest / height > kThinAspect (or no area)
+    any_thin_ = any_thin_ || longest2 > kThinAspect * twice_area;  // longest / height > kThinAspect (or no area)
   }
-  any_thin_ = std::find(thin_.begin(), thin_.end(), 1) != thin_.end();
 }
 
 Eigen::Vector3d TriangleSoup::offset(const Eigen::Vector3d& p, unsigned face) const {

@@ -13,12 +13,12 @@
 // below the best so far get the exact double point-triangle test. The bounds carry a float-rounding
 // slack, so the answer is the exact minimum over all faces.
 //
-// Meshes with slivers (TriangleSoup::thin: the long side faces and cap fans of finely tessellated
+// Meshes with slivers (TriangleSoup::any_thin: the long side faces and cap fans of finely tessellated
 // cylinders, common in furniture models) take box lists instead: the lower bound is the distance
 // from p to the face's bounding box, which for a sliver is nearly its distance, while its half-space
 // bound lets hundreds of neighbours through. A box list needs no exact distance to build, and whole
 // blocks of sixteen faces are skipped by their union box. On the benchmark's chair (19,944 faces)
-// this took the signed distance of 1.26 M points from 1.16 s to 0.50 s; the icosphere and torus
+// this took the signed distance of 1.26 M points from 1.16 s to 0.46 s; the icosphere and torus
 // (no slivers) keep the half-space lists, on which box lists were 2x and 1.4x slower.
 #include <cstddef>
 #include <cstdint>
@@ -46,8 +46,7 @@ class TriangleSoup {
   // A sliver: its longest edge more than kThinAspect times its height on that edge (or no area).
   // Its bounding box is then a far tighter bound than the half-space the candidate lists keep.
   static constexpr double kThinAspect = 8;
-  bool thin(unsigned face) const { return thin_[face] != 0; }
-  bool any_thin() const { return any_thin_; }
+  bool any_thin() const { return any_thin_; }  // the mesh has a sliver: its lists are box lists
   // True when the face's bounding ball (centroid, farthest vertex) lies entirely beyond radius of p.
   bool beyond(const Eigen::Vector3d& p, unsigned face, double radius) const {
     const double* b = ball_.data() + 4 * static_cast<std::size_t>(face);
@@ -61,7 +60,6 @@ class TriangleSoup {
   std::vector<std::uint8_t> flat_;  // 1: zero-area face (cross product exactly 0), edges only
   std::vector<double> ball_;  // centroid and radius (inflated by 1e-9 relative for rounding)
   std::vector<float> box_;
-  std::vector<std::uint8_t> thin_;
   bool any_thin_ = false;
 };
 
@@ -123,7 +121,7 @@ class FaceCandidates {
   // Blocks of kLanes candidates: kLanes distances L, then kLanes each of g.x, g.y, g.z. (Sorting
   // them by L for an early exit was measured slower: the sort costs more than the exit saves.)
   std::vector<float> blocks_;
-  // Box lists instead (meshes with a thin face, TriangleSoup::thin): the blocks' faces' bounding
+  // Box lists instead (meshes with a sliver, TriangleSoup::any_thin): the blocks' faces' bounding
   // boxes relative to the centre (low x, y, z, high x, y, z; rounded outwards), the lower bound.
   // For the long slivers of a finely tessellated cylinder the half-space bound lets hundreds through
   // to the exact test, the box only the few nearest, and a box needs no exact distance to build.
