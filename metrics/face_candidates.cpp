@@ -151,7 +151,7 @@ void FaceCandidates::add_within(const unsigned* faces, const Eigen::Vector3d* of
   float* sz = sy + count + 8;
   unsigned* sf = face_.data() + used;
   std::size_t n = 0;
-  const double* o = offsets[0].data();
+  [[maybe_unused]] const double* o = offsets[0].data();  // the AVX-512 path reads through it
 #if defined(__AVX512F__) && defined(__AVX512VL__)
   const __m512i idx = _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 18, 21);
   const __m512d k2 = _mm512_set1_pd(keep2), tiny = _mm512_set1_pd(tiny_), zero = _mm512_setzero_pd();
