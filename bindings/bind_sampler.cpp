@@ -51,10 +51,11 @@ struct Inputs {
   std::vector<SampleRequest> requests;
   SceneVoxels scene;
   bool has_scene = false;
+  std::optional<ClearanceField> clearance;  // with scene_min_corner
 };
 
 Inputs make_inputs(const py::object& texts, int frames, const py::object& waypoints, const py::object& object_points,
-                   const py::object& scene) {
+                   const py::object& scene, const ClearanceField* clearance = nullptr) {
   Inputs in;
   in.texts = as_texts(texts, in.single);
   const auto wps = as_waypoints(waypoints, in.texts.size());
@@ -71,6 +72,7 @@ Inputs make_inputs(const py::object& texts, int frames, const py::object& waypoi
     in.scene.data.assign(g.data(), g.data() + g.size());
     in.has_scene = true;
   }
+  if (clearance != nullptr) in.clearance = *clearance;
   for (std::size_t i = 0; i < in.texts.size(); ++i) {
     SampleRequest r;
     r.text = in.texts[i];
@@ -82,8 +84,10 @@ Inputs make_inputs(const py::object& texts, int frames, const py::object& waypoi
   return in;
 }
 
-SampleOptions make_options(std::uint64_t seed, std::optional<float> guidance, bool greedy, int top_k, float temperature) {
+SampleOptions make_options(std::uint64_t seed, std::optional<float> guidance, bool greedy, int top_k, float temperature,
+                           std::optional<float> clearance_margin = std::nullopt) {
   SampleOptions o;
+  o.clearance_margin = clearance_margin;
   o.seed = seed;
   o.guidance = guidance;
   o.greedy = greedy;
@@ -100,6 +104,7 @@ std::vector<SampleResult> run(const Sampler& s, Inputs& in, const SampleOptions&
     const Eigen::RowVectorXf lat = s.model().scene->encode(in.scene.view());
     for (auto& r : in.requests) r.scene_latent = lat;
   }
+  for (auto& r : in.requests) r.clearance = in.clearance ? &*in.clearance : nullptr;  // `in` no longer moves
   std::vector<SampleResult> res = s.sample_many(in.requests, opt);
   if (floor) place_on_floor(res, s.model());
   return res;
@@ -195,9 +200,9 @@ py::dict sample_motion_set_impl(const Sampler& s, const py::object& texts, std::
                                 std::optional<float> guidance, const py::object& waypoints,
                                 const py::object& object_points, const py::object& scene, bool greedy, int top_k,
                                 float temperature, const std::string& object_name, const std::string& scene_name,
-                                bool floor) {
-  Inputs in = make_inputs(texts, frames, waypoints, object_points, scene);
-  const SampleOptions opt = make_options(seed, guidance, greedy, top_k, temperature);
+                                bool floor, const ClearanceField* clearance, std::optional<float> clearance_margin) {
+  Inputs in = make_inputs(texts, frames, waypoints, object_points, scene, clearance);
+  const SampleOptions opt = make_options(seed, guidance, greedy, top_k, temperature, clearance_margin);
   SampledSetInfo info;
   if (!object_points.is_none() && s.model().dof() == 12) info.object_name = object_name.empty() ? "object" : object_name;
   if (!scene.is_none()) info.scene_name = scene_name.empty() ? "scene" : scene_name;
@@ -215,7 +220,9 @@ const char* kSampleDoc =
     "frames per motion; guidance: classifier-free guidance scale (None: the checkpoint's); waypoints: "
     "(W, dof) shared or (N, W, dof) per text, W = ceil(frames / fps), world units (guided: the returned "
     "waypoints equal them); object_points (P, 3) object surface points in its rest frame; scene: 3-D "
-    "occupancy array; greedy=True argmax tokens, else seeded top-k (0 = all) at `temperature`; floor=True: "
+    "occupancy array; clearance: a ClearanceField (the scene's grid placed in the world) turns on clearance "
+    "guidance, the root kept clearance_margin metres from the furniture (None: the checkpoint's "
+    "sampler.clearance_margin; 0 = off); greedy=True argmax tokens, else seeded top-k (0 = all) at `temperature`; floor=True: "
     "with the checkpoint's sampler.floor_height, frames whose lowest joint is below it are lifted onto it "
     "(root_trans y, and object_trans y with it; floor=False keeps the denoiser's height). "
     "Returns a dict: tokens int64 (K,), waypoints (W, dof), trajectory (T, dof), root_trans (T, 3), "
@@ -226,6 +233,50 @@ const char* kSampleDoc =
 }  // namespace
 
 void bind_sampler(py::module_& m) {
+  py::class_<ClearanceField>(m, "ClearanceField",
+                             "A scene's signed floor-plan clearance for clearance guidance (model/clearance_field.hpp).")
+      .def(py::init([](const py::object& grid, const std::vector<float>& min_corner, float voxel_size, float min_height) {
+             const auto g = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(grid);
+             if (!g || g.ndim() != 3) throw py::value_error("grid must be a 3-D occupancy array (nx, ny, nz)");
+             if (min_corner.size() != 3) throw py::value_error("min_corner must be 3 numbers (metres)");
+             return ClearanceField::from_grid(VoxelGridView{g.data(), g.shape(0), g.shape(1), g.shape(2)},
+                                              Eigen::Vector3f(min_corner[0], min_corner[1], min_corner[2]), voxel_size,
+                                              min_height);
+           }),
+           py::arg("grid"), py::arg("min_corner"), py::arg("voxel_size") = 0.02f, py::arg("min_height") = 0.05f,
+           "From an occupancy grid placed at min_corner with voxel_size (metres); columns count as occupied "
+           "from min_height up.")
+      .def_property_readonly("usable", &ClearanceField::usable, "False without both an occupied and a free column.")
+      .def_property_readonly(
+          "values",
+          [](const ClearanceField& c) {
+            py::array_t<float> out({c.nx(), c.nz()});
+            for (int i = 0; i < c.nx(); ++i)
+              for (int k = 0; k < c.nz(); ++k) out.mutable_at(i, k) = c.value(i, k);
+            return out;
+          },
+          "(nx, nz) float32 metres: + to the nearest occupied column, - to the nearest free one.")
+      .def(
+          "sample",
+          [](const ClearanceField& c, float x, float z) {
+            float gx = 0, gz = 0;
+            const float d = c.sample(x, z, gx, gz);
+            return py::make_tuple(d, gx, gz);
+          },
+          py::arg("x"), py::arg("z"), "(d, dd/dx, dd/dz) bilinear at world (x, z).")
+      .def(
+          "push",
+          [](const ClearanceField& c, float margin, const ArrayF& xz) {
+            if (xz.ndim() != 2 || xz.shape(1) != 2) throw py::value_error("xz must be an (N, 2) array");
+            const Eigen::MatrixX2f pts = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor>>(
+                xz.data(), xz.shape(0), 2);
+            Eigen::MatrixX2f delta(pts.rows(), 2);
+            clearance_push(c, margin, pts, delta);
+            py::array_t<float> out({static_cast<py::ssize_t>(pts.rows()), static_cast<py::ssize_t>(2)});
+            for (Eigen::Index r = 0; r < pts.rows(); ++r) out.mutable_at(r, 0) = delta(r, 0), out.mutable_at(r, 1) = delta(r, 1);
+            return out;
+          },
+          py::arg("margin"), py::arg("xz"), "clearance_push: the (N, 2) move of each (x, z) row out to margin.");
   py::class_<Sampler>(m, "Sampler", "The built-in UniHM sampler over one weight file (model/sampler.hpp).")
       .def(py::init([](const std::filesystem::path& path, const std::string& bpe_path) {
              py::gil_scoped_release release;
@@ -239,28 +290,29 @@ void bind_sampler(py::module_& m) {
           "sample",
           [](const Sampler& s, const py::object& texts, std::uint64_t seed, int frames, std::optional<float> guidance,
              const py::object& waypoints, const py::object& object_points, const py::object& scene, bool greedy,
-             int top_k, float temperature, bool floor) {
-            Inputs in = make_inputs(texts, frames, waypoints, object_points, scene);
+             int top_k, float temperature, bool floor, const ClearanceField* clearance,
+             std::optional<float> clearance_margin) {
+            Inputs in = make_inputs(texts, frames, waypoints, object_points, scene, clearance);
             const std::vector<SampleResult> res =
-                run(s, in, make_options(seed, guidance, greedy, top_k, temperature), floor);
+                run(s, in, make_options(seed, guidance, greedy, top_k, temperature, clearance_margin), floor);
             return result_dict(res, in.single, s.model());
           },
           py::arg("texts"), py::arg("seed") = 0, py::arg("frames") = 196, py::arg("guidance") = py::none(),
           py::arg("waypoints") = py::none(), py::arg("object_points") = py::none(), py::arg("scene") = py::none(),
           py::arg("greedy") = true, py::arg("top_k") = 0, py::arg("temperature") = 1.0f, py::arg("floor") = true,
-          kSampleDoc)
+          py::arg("clearance") = nullptr, py::arg("clearance_margin") = py::none(), kSampleDoc)
       .def("sample_motion_set", &sample_motion_set_impl, py::arg("texts"), py::arg("seed") = 0, py::arg("frames") = 196,
            py::arg("guidance") = py::none(), py::arg("waypoints") = py::none(), py::arg("object_points") = py::none(),
            py::arg("scene") = py::none(), py::arg("greedy") = true, py::arg("top_k") = 0,
            py::arg("temperature") = 1.0f, py::arg("object_name") = "", py::arg("scene_name") = "",
-           py::arg("floor") = true,
+           py::arg("floor") = true, py::arg("clearance") = nullptr, py::arg("clearance_margin") = py::none(),
            "Sample as .sample does and return a motion set dict (as load_motion_set returns; "
            "save_motion_set(path, **d) writes it).");
   m.def("sample_motion_set", &sample_motion_set_impl, py::arg("sampler"), py::arg("texts"), py::arg("seed") = 0,
         py::arg("frames") = 196, py::arg("guidance") = py::none(), py::arg("waypoints") = py::none(),
         py::arg("object_points") = py::none(), py::arg("scene") = py::none(), py::arg("greedy") = true,
         py::arg("top_k") = 0, py::arg("temperature") = 1.0f, py::arg("object_name") = "", py::arg("scene_name") = "",
-        py::arg("floor") = true, "sampler.sample_motion_set(...) as a function.");
+        py::arg("floor") = true, py::arg("clearance") = nullptr, py::arg("clearance_margin") = py::none(), "sampler.sample_motion_set(...) as a function.");
   m.def(
       "sampler_noise",
       [](std::uint64_t seed, std::uint64_t sample, std::uint32_t purpose, std::uint32_t index, int n) {

@@ -85,11 +85,18 @@ MotionSet sample_hoi_unihm(const Sampler& sampler, const HoiBenchmark& b, std::u
 MotionSet sample_scene_unihm(const Sampler& sampler, const SceneBenchmark& b, std::uint64_t seed) {
   if (!sampler.model().scene) throw std::invalid_argument("the scene checkpoint has no scene encoder");
   std::map<std::string, Eigen::RowVectorXf> latent;  // each room encoded once
-  for (const auto& [name, g] : b.scenes)
-    latent.emplace(name, sampler.model().scene->encode(VoxelGridView{g.data.data(), g.dims[0], g.dims[1], g.dims[2]}));
+  std::map<std::string, ClearanceField> clearance;    // and its floor plan's clearance (the file's margin)
+  for (const auto& [name, g] : b.scenes) {
+    const VoxelGridView view{g.data.data(), g.dims[0], g.dims[1], g.dims[2]};
+    latent.emplace(name, sampler.model().scene->encode(view));
+    clearance.emplace(name, ClearanceField::from_grid(view, g.min_corner, g.voxel_size));
+  }
   const std::vector<std::string> names = b.test.extras.at("scene_name").to_strings();
   std::vector<SampleRequest> requests(names.size());
-  for (std::size_t i = 0; i < names.size(); ++i) requests[i].scene_latent = latent.at(names[i]);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    requests[i].scene_latent = latent.at(names[i]);
+    requests[i].clearance = &clearance.at(names[i]);
+  }
   return sample_rows(sampler, b.test, std::move(requests), "scene_name", {"", "scene"}, seed);
 }
 

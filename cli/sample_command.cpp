@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -17,6 +18,7 @@
 #include "io/input_error.hpp"
 #include "io/text_file.hpp"
 #include "io/motion_set.hpp"
+#include "io/scene_grid_io.hpp"
 #include "evaluator/unihm_sampling.hpp"
 
 namespace unihm::cli {
@@ -29,7 +31,7 @@ struct SampleCliOptions {
   std::vector<std::string> text;  // inline prompts (--text), after the file's
   std::uint64_t seed = 0;
   int frames = 0, top_k = 0, threads = 0, repeats = 1;
-  std::optional<float> guidance, temperature;
+  std::optional<float> guidance, temperature, clearance_margin;
   bool greedy = false, top_k_given = false, no_floor = false;
 };
 
@@ -60,6 +62,19 @@ std::vector<SampleRequest> build_requests(const SampleCliOptions& o, const Sampl
     reqs[i].scene_latent = scene_latent;
   }
   return reqs;
+}
+
+// The floor-plan clearance of a scene file, placed by its sidecar or known shape (io/scene_grid_io.hpp);
+// none, with a warning, when its extent is unknown (the latent still conditions the sample).
+std::optional<ClearanceField> scene_clearance(const std::string& path) {
+  try {
+    const OccupancyGrid g = load_occupancy_grid(path);
+    return ClearanceField::from_grid(VoxelGridView{g.data.data(), g.dims[0], g.dims[1], g.dims[2]}, g.min_corner,
+                                     g.voxel_size);
+  } catch (const InputError& e) {
+    fmt::print(stderr, "unihm-eval: warning: no clearance guidance: {}\n", e.what());
+    return std::nullopt;
+  }
 }
 
 // The built-in text-to-motion checkpoint (the source tree's; UNIHM_EMBEDDED_SAMPLER overrides).
@@ -116,7 +131,11 @@ int run_sample(const SampleCliOptions& o) {
   std::optional<SceneVoxels> scene;
   if (!o.scene.empty()) scene = load_scene_voxels(o.scene);
   SampledSetInfo info;
-  const std::vector<SampleRequest> reqs = build_requests(o, sampler, prompts, scene ? &*scene : nullptr, info);
+  std::vector<SampleRequest> reqs = build_requests(o, sampler, prompts, scene ? &*scene : nullptr, info);
+  const float margin = o.clearance_margin.value_or(m.settings.clearance_margin);
+  if (!(margin >= 0) || !std::isfinite(margin)) throw InputError("", "--clearance-margin", "must be a finite number >= 0 (metres)");
+  const std::optional<ClearanceField> clearance = scene && margin > 0 ? scene_clearance(o.scene) : std::nullopt;
+  for (auto& r : reqs) r.clearance = clearance ? &*clearance : nullptr;
 
   SampleOptions opt;
   opt.seed = o.seed;
@@ -124,6 +143,7 @@ int run_sample(const SampleCliOptions& o) {
   opt.greedy = !(o.top_k_given || o.temperature);
   opt.top_k = o.top_k;
   opt.temperature = o.temperature.value_or(1.0f);
+  opt.clearance_margin = margin;
   // Batches of a few prompts run in parallel; the bar moves per batch.
   ProgressBar bar(::isatty(fileno(stderr)) != 0);
   const std::size_t per_batch = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
@@ -191,6 +211,10 @@ void add_sample_command(CLI::App& app, Action& action) {
   cmd->add_option("--seed", o->seed, "random seed (noise and token draws), default 0");
   cmd->add_option("--frames", o->frames, "frames per motion when a line gives none (default: the checkpoint's sampler.max_frames, 196 for the built-in)");
   cmd->add_option("--scene", o->scene, "scene occupancy grid .npy (bool/uint8 (nx, ny, nz), y-up)");
+  cmd->add_option("--clearance-margin", o->clearance_margin,
+                  "with --scene: keep the root this many metres from the furniture (clearance guidance; default: "
+                  "the checkpoint's sampler.clearance_margin, 0 = off; needs the grid's extent: a <name>.json sidecar "
+                  "{\"min\": [x, y, z], \"voxel_size\": s} or a known TRUMANS / LINGO shape)");
   cmd->add_option("--object", o->object, "object mesh (.obj/.ply) in its rest frame");
   cmd->add_option("--waypoints", o->waypoints,
                   "guiding waypoints .npy: (W, dof) for all prompts or (N, W, dof), one per second of motion");

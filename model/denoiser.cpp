@@ -217,6 +217,54 @@ RowMatrixF Denoiser::heading_chunk_to_world(const Eigen::Ref<const RowMatrixF>& 
   return out;
 }
 
+// The anchor's heading (cos psi, sin psi) of a heading_relative chunk; (1, 0) otherwise.
+static Eigen::Vector2f chunk_heading(const DenoiserConfig& config, const Eigen::RowVectorXf* anchor) {
+  if (anchor == nullptr || !config.heading_relative) return {1.0f, 0.0f};
+  const float psi = heading_of(quaternion_from_rotvec(Eigen::Vector3f((*anchor)[3], (*anchor)[4], (*anchor)[5])));
+  return {std::cos(psi), std::sin(psi)};
+}
+
+// The order of operations is chunk_to_world's (and the twin's Denoiser.root_xz).
+Eigen::MatrixX2f Denoiser::root_xz(const Eigen::Ref<const RowMatrixF>& chunk, const Eigen::RowVectorXf* anchor) const {
+  Eigen::MatrixX2f xz(chunk.rows(), 2);
+  const bool absolute = anchor == nullptr || !config_.chunk_relative;
+  const Eigen::Vector2f h = chunk_heading(config_, anchor);
+  for (Eigen::Index i = 0; i < chunk.rows(); ++i) {
+    if (absolute) {
+      xz(i, 0) = chunk(i, 0) * traj_std_[0] + traj_mean_[0];
+      xz(i, 1) = chunk(i, 2) * traj_std_[2] + traj_mean_[2];
+      continue;
+    }
+    if (!config_.heading_relative) {
+      xz(i, 0) = (relative_[0] * (*anchor)[0] + chunk(i, 0) * chunk_std_(i, 0)) + chunk_mean_(i, 0);
+      xz(i, 1) = (relative_[2] * (*anchor)[2] + chunk(i, 2) * chunk_std_(i, 2)) + chunk_mean_(i, 2);
+      continue;
+    }
+    const float u0 = chunk(i, 0) * chunk_std_(i, 0) + chunk_mean_(i, 0);
+    const float u2 = chunk(i, 2) * chunk_std_(i, 2) + chunk_mean_(i, 2);
+    xz(i, 0) = (*anchor)[0] + (h[0] * u0 + h[1] * u2);
+    xz(i, 1) = (*anchor)[2] + (h[0] * u2 - h[1] * u0);
+  }
+  return xz;
+}
+
+void Denoiser::shift_root_xz(Eigen::Ref<RowMatrixF> chunk, const Eigen::RowVectorXf* anchor,
+                             const Eigen::Ref<const Eigen::MatrixX2f>& delta) const {
+  const bool absolute = anchor == nullptr || !config_.chunk_relative;
+  const Eigen::Vector2f h = chunk_heading(config_, anchor);
+  for (Eigen::Index i = 0; i < chunk.rows(); ++i) {
+    if (absolute) {
+      chunk(i, 0) += delta(i, 0) / traj_std_[0];
+      chunk(i, 2) += delta(i, 1) / traj_std_[2];
+      continue;
+    }
+    // world = anchor + R(psi) u, so du = R(psi)^T dworld (the identity for plain chunk_relative)
+    const float du0 = h[0] * delta(i, 0) - h[1] * delta(i, 1), du2 = h[1] * delta(i, 0) + h[0] * delta(i, 1);
+    chunk(i, 0) += du0 / chunk_std_(i, 0);
+    chunk(i, 2) += du2 / chunk_std_(i, 2);
+  }
+}
+
 Eigen::RowVectorXf Denoiser::time_embedding(int t) const {
   RowMatrixF e = time_fc1_(sinusoidal_embedding(t, config_.time_dim));
   nn::silu(e);

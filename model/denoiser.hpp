@@ -63,6 +63,12 @@ class Denoiser {
   // trajectory at the previous chunk's last frame (chunk 0: waypoint 0). Absolute files ignore it.
   RowMatrixF chunk_to_world(const Eigen::Ref<const RowMatrixF>& chunk,
                             const Eigen::Ref<const Eigen::RowVectorXf>& anchor) const;
+  // The root's world x, z (frames, 2) at each frame of a normalised chunk, and the chunk change that
+  // moves them by `delta` (the linear part of chunk_to_world, for clearance guidance). anchor nullptr:
+  // a waypoint chunk (absolute: traj_mean / traj_std, whatever denoiser.trajectory says).
+  Eigen::MatrixX2f root_xz(const Eigen::Ref<const RowMatrixF>& chunk, const Eigen::RowVectorXf* anchor) const;
+  void shift_root_xz(Eigen::Ref<RowMatrixF> chunk, const Eigen::RowVectorXf* anchor,
+                     const Eigen::Ref<const Eigen::MatrixX2f>& delta) const;
   // World trajectory rows (rows, dof) <-> the denoiser's space (object_frame), in place; rows are
   // consecutive frames. body_pose (rows, 63): each row's pose, read by object_frame hands only
   // (nullptr: the rest pose).

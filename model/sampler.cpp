@@ -44,6 +44,8 @@ struct Sampler::Run {
   const SampleOptions& opt;
   int batch = 1;     // 2 with guidance: row 0 cond, row 1 uncond
   float scale = 1;   // guidance scale
+  const ClearanceField* clearance = nullptr;  // clearance guidance when set (and margin > 0)
+  float margin = 0;
   BackboneState state;
   RowMatrixF hidden, last, cme, logits, cond, x0, x, guided;
   Eigen::RowVectorXf prev;  // the previous motion chunk's normalised x0 (previous_chunk files); zeros first
@@ -88,9 +90,21 @@ struct Sampler::Run {
     out = a.row(1) + scale * (a.row(0) - a.row(1));
   }
 
-  // DDIM over the chunk at sequence position `position`, conditioned on the current CME.
+  // Clearance guidance on the guided x0 (1, chunk): root positions nearer the furniture than the
+  // margin are moved out to it. anchor: the chunk's (nullptr: a waypoint chunk).
+  void keep_clear(const Eigen::RowVectorXf* anchor) {
+    const DenoiserConfig& dc = m.denoiser.config();
+    Eigen::Map<RowMatrixF> chunk(guided.data(), dc.frames, dc.dof);
+    const Eigen::MatrixX2f xz = m.denoiser.root_xz(chunk, anchor);
+    Eigen::MatrixX2f delta(xz.rows(), 2);
+    clearance_push(*clearance, margin, xz, delta);
+    m.denoiser.shift_root_xz(chunk, anchor, delta);
+  }
+
+  // DDIM over the chunk at sequence position `position`, conditioned on the current CME; anchor: the
+  // motion chunk's (nullptr: a waypoint chunk), read by clearance guidance only.
   // Returns the normalised chunk (frames, dof).
-  RowMatrixF denoise(std::uint32_t position) {
+  RowMatrixF denoise(std::uint32_t position, const Eigen::RowVectorXf* anchor = nullptr) {
     const auto t0 = Clock::now();
     const DenoiserConfig& dc = m.denoiser.config();
     x.resize(1, dc.chunk());
@@ -100,6 +114,7 @@ struct Sampler::Run {
     for (std::size_t i = 0; i < steps.size(); ++i) {
       m.denoiser.predict(x, cond, sampler.time_embeddings_.row(static_cast<Eigen::Index>(i)), x0, work, prev);
       guide(x0, guided);
+      if (clearance != nullptr) keep_clear(anchor);
       x = steps[i].x0_coef * guided + steps[i].xt_coef * x;
     }
     timing.denoiser_ms += ms_since(t0);
@@ -160,8 +175,14 @@ SampleResult Sampler::sample(const SampleRequest& req, const SampleOptions& opt)
   need(opt.greedy || (opt.temperature > 0 && std::isfinite(opt.temperature) && opt.top_k >= 0),
        "top-k sampling needs a positive temperature and top_k >= 0");
   need(!opt.guidance || std::isfinite(*opt.guidance), "guidance scale must be finite");
+  const float margin = opt.clearance_margin ? *opt.clearance_margin : m.settings.clearance_margin;
+  need(std::isfinite(margin) && margin >= 0, "clearance margin must be a finite number >= 0 (metres)");
 
   Run run(*this, opt);
+  if (req.clearance != nullptr && req.clearance->usable() && margin > 0) {
+    run.clearance = req.clearance;
+    run.margin = margin;
+  }
   SampleResult res;
   res.frames = frames;
   res.has_object = has_object;
@@ -228,7 +249,7 @@ SampleResult Sampler::sample(const SampleRequest& req, const SampleOptions& opt)
     res.tokens[static_cast<std::size_t>(k)] = run.choose_token(static_cast<std::uint32_t>(k));
     if (m.denoiser.config().token_condition)  // the chunk goes with the token just chosen
       run.cme.rowwise() += m.backbone.token_embedding(res.tokens[static_cast<std::size_t>(k)]);
-    const RowMatrixF chunk = run.denoise(static_cast<std::uint32_t>(n_way + k));
+    const RowMatrixF chunk = run.denoise(static_cast<std::uint32_t>(n_way + k), &anchor);
     run.prev = Eigen::Map<const Eigen::RowVectorXf>(chunk.data(), chunk.size());  // the next chunk's context
     const RowMatrixF world = m.denoiser.chunk_to_world(chunk, anchor);
     anchor = world.bottomRows(1);

@@ -8,6 +8,9 @@
 //   decode : VAE(tokens) -> body pose (8K, 63); chunks -> root (and object) 6-DoF; cropped to T.
 // Classifier-free guidance: cond and uncond run as one batch of 2 (two KV caches, one product per
 // layer); x0 = x0_u + s (x0_c - x0_u) at every DDIM step, logits likewise. s = 1 runs cond alone.
+// Clearance guidance (scene files, a request with a ClearanceField): after the guidance mix of every DDIM
+// step, each frame's root x, z of x0 that is nearer the furniture than the margin is moved out to it
+// (clearance_push), waypoint chunks and motion chunks alike; x_t then follows from the moved x0.
 // Randomness: model/sampler_noise.hpp keyed by (seed, sample index): chunk position p's x_T and motion
 // token k's draw. Same inputs => bit-identical result whatever the OpenMP thread count.
 #include <cstdint>
@@ -16,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "model/clearance_field.hpp"
 #include "model/unihm_model.hpp"
 
 namespace unihm {
@@ -28,6 +32,9 @@ struct SampleRequest {
   std::optional<Eigen::RowVectorXf> object_latent;  // instead of object_points (already encoded)
   const VoxelGridView* scene = nullptr;             // occupancy grid, or nullptr
   std::optional<Eigen::RowVectorXf> scene_latent;   // instead of scene (already encoded)
+  // The room's floor-plan clearance (model/clearance_field.hpp), or nullptr: with a margin > 0 every
+  // denoised root position is pushed out to the margin from the furniture at each DDIM step.
+  const ClearanceField* clearance = nullptr;
 };
 
 struct SampleOptions {
@@ -37,6 +44,7 @@ struct SampleOptions {
   bool greedy = true;              // false: top-k draw
   int top_k = 0;                   // 0 = every code
   float temperature = 1.0f;
+  std::optional<float> clearance_margin;  // metres; default: the checkpoint's sampler.clearance_margin (0: off)
 };
 
 // Wall-clock milliseconds per stage.

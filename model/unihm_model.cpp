@@ -70,6 +70,9 @@ SamplerSettings read_settings(const WeightReader& r) {
   }
   if (!r.meta_string("sampler.floor_height", "").empty())
     s.floor_height = static_cast<float>(meta_double(r, "sampler.floor_height", 0.0));
+  s.clearance_margin = static_cast<float>(meta_double(r, "sampler.clearance_margin", 0.0));
+  if (!(s.clearance_margin >= 0) || !std::isfinite(s.clearance_margin))
+    throw WeightFileError(file, "", "metadata 'sampler.clearance_margin' must be a finite number >= 0 (metres)");
   try {
     DdimSchedule check(s.ddim);
   } catch (const std::invalid_argument& e) {

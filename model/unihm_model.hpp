@@ -8,7 +8,8 @@
 // sampler.train_steps (1000), sampler.steps_offset (1), sampler.beta_start (0.00085),
 // sampler.beta_end (0.012), sampler.guidance_scale (2.5), sampler.max_frames (300),
 // sampler.rest_joints (66 comma-separated floats, optional), sampler.floor_height (metres on y,
-// optional: the evaluator lifts sampled bodies onto it). unihm.format must be "1" when present.
+// optional: the evaluator lifts sampled bodies onto it), sampler.clearance_margin (metres, 0: no
+// clearance guidance; model/sampler.hpp). unihm.format must be "1" when present.
 #include <map>
 #include <memory>
 #include <optional>
@@ -32,6 +33,7 @@ struct SamplerSettings {
   DdimConfig ddim;
   std::vector<float> rest_joints;  // 66 values or empty (FK then uses the SMPL neutral skeleton)
   std::optional<float> floor_height;  // y of the floor no joint may go below (evaluator/unihm_sampling.hpp)
+  float clearance_margin = 0;  // metres from the furniture for clearance guidance (0: off; sampler.hpp)
 };
 
 struct UniHMModel {

@@ -562,3 +562,123 @@ def test_heading_frame_against_scipy():
     np.testing.assert_allclose(back[:, :3], world[1:, :3].numpy(), atol=1e-5)
     np.testing.assert_allclose(Rotation.from_rotvec(back[:, 3:]).as_matrix(),
                                Rotation.from_rotvec(world[1:, 3:].numpy()).as_matrix(), atol=1e-5)
+
+
+# ---------------------------------------------------------------------------------- clearance guidance
+def random_room(g):
+    """A small occupancy grid with a few furniture columns, placed at a random corner."""
+    nx, ny, nz = (int(v) for v in g.integers(2, 40, 3))
+    grid = np.zeros((nx, ny, nz), bool)
+    for _ in range(int(g.integers(1, 5))):
+        a, b, h = int(g.integers(0, nx)), int(g.integers(0, nz)), int(g.integers(0, ny))
+        grid[a:a + int(g.integers(1, 8)), h:, b:b + int(g.integers(1, 8))] = True
+    corner = [float(g.uniform(-1, 1)), float(g.uniform(-0.05, 0.02)), float(g.uniform(-1, 1))]
+    return grid, corner, float(g.choice([0.02, 0.05, 0.1]))
+
+
+def brute_clearance(grid, corner, voxel, min_height=0.05):
+    """numpy brute force of the signed floor-plan clearance: every cell against every cell centre."""
+    first = max(0, math.ceil((min_height - corner[1]) / voxel - 0.5))
+    occ = grid[:, first:, :].any(axis=1)
+    ix, iz = np.meshgrid(np.arange(occ.shape[0]), np.arange(occ.shape[1]), indexing="ij")
+    cells = np.stack([ix.ravel(), iz.ravel()], 1).astype(float)
+    d = np.sqrt(((cells[:, None, :] - cells[None, :, :]) ** 2).sum(-1))
+    flat = occ.ravel()
+    to_occ = np.where(flat[None, :], d, np.inf).min(1)
+    to_free = np.where(~flat[None, :], d, np.inf).min(1)
+    return np.where(flat, -to_free, to_occ).reshape(occ.shape) * voxel, occ
+
+
+def test_clearance_field_against_brute_force_and_twin():
+    """The C++ field (Meijster transform) equals a brute-force numpy field and the twin's (scipy edt) to
+    float32 rounding; bilinear values, gradients and pushes agree with the twin's to 1e-5 m (1e-4 / m)."""
+    g = np.random.default_rng(31)
+    for trial in range(25):
+        grid, corner, voxel = random_room(g)
+        field, twin_field = ue.ClearanceField(grid, corner, voxel), twin.ClearanceField(grid, corner, voxel)
+        want, occ = brute_clearance(grid, corner, voxel)
+        usable = bool(occ.any() and not occ.all() and min(occ.shape) > 1)
+        assert field.usable == twin_field.usable == usable, trial
+        if not usable:
+            continue
+        np.testing.assert_allclose(field.values, want, rtol=1e-6, atol=0)
+        np.testing.assert_array_equal(field.values, twin_field.values.numpy())
+        n = 300
+        xz = np.stack([g.uniform(corner[0] - 0.2, corner[0] + grid.shape[0] * voxel + 0.2, n),
+                       g.uniform(corner[2] - 0.2, corner[2] + grid.shape[2] * voxel + 0.2, n)], 1).astype(np.float32)
+        got = np.array([field.sample(float(x), float(z)) for x, z in xz])
+        d, grad = twin_field.sample(torch.from_numpy(xz))
+        assert np.abs(got[:, 0] - d.numpy()).max() < 1e-5
+        assert np.abs(got[:, 1:] - grad.numpy()).max() < 1e-4
+        push = field.push(0.3, xz)
+        np.testing.assert_allclose(push, twin_field.push(0.3, torch.from_numpy(xz)).numpy(), atol=1e-5)
+        inside = got[:, 0] < 0.3
+        assert np.all(push[~inside] == 0) and np.any(push[inside] != 0)
+
+    # one Newton step brings points near a block out to the margin (a 3 m room, a 0.5 m block)
+    grid = np.zeros((60, 4, 60), bool)
+    grid[25:35, 2:, 25:35] = True
+    field = ue.ClearanceField(grid, [-1.5, 0.0, -1.5], 0.05)
+    xz = g.uniform(-0.45, 0.45, (400, 2)).astype(np.float32)
+    s = np.array([field.sample(float(x), float(z)) for x, z in xz])
+    before, slope = s[:, 0], np.hypot(s[:, 1], s[:, 2])
+    near = (before < 0.3) & (slope > 1e-6)  # no push on a plateau (the block's centre)
+    after = np.array([field.sample(float(x), float(z))[0] for x, z in xz + field.push(0.3, xz)])
+    assert near.sum() > 100 and np.all(after[near] > before[near]) and np.all(after[~near] == before[~near])
+    # out to the margin, or past it by up to one voxel where the gradient is shorter than 1 (diagonals)
+    assert np.mean((after[near] > 0.3 - 0.005) & (after[near] < 0.3 + 0.05 + 1e-6)) > 0.95
+
+
+def room_across(path_xz, voxel=0.05):
+    """A grid 1 m around a sampled path, with a 0.5 m column block centred on the path's middle frame."""
+    lo, hi = path_xz.min(0) - 1.0, path_xz.max(0) + 1.0
+    nx, nz = (int(v) for v in np.ceil((hi - lo) / voxel))
+    grid = np.zeros((nx, 10, nz), bool)
+    c = ((path_xz[len(path_xz) // 2] - lo) / voxel).astype(int)
+    half = int(0.25 / voxel)
+    grid[c[0] - half:c[0] + half, 2:, c[1] - half:c[1] + half] = True
+    return grid, [float(lo[0]), 0.0, float(lo[1])], voxel
+
+
+@pytest.mark.parametrize("kind", ["small", "relative", "heading"])  # absolute, chunk_relative, heading_relative
+def test_clearance_guidance_matches_twin(request, kind):
+    """A block put on the unguided path: with clearance guidance (margin 0.3 m) C++ and twin agree
+    (tokens equal, trajectories within 1e-4), the path moves, and its frames keep clear of the block."""
+    got = request.getfixturevalue(kind)
+    model, sampler = got[0], got[1]
+    text, frames, margin = "a person walks in a circle", 70, 0.3
+    plain = sampler.sample(text, seed=5, frames=frames)
+    grid, corner, voxel = room_across(plain["trajectory"][:, [0, 2]])
+    field = ue.ClearanceField(grid, corner, voxel)
+    before = np.array([field.sample(float(x), float(z))[0] for x, z in plain["trajectory"][:, [0, 2]]])
+    assert before.min() < 0.05  # the block is on the path
+    ref = model.sample(text, frames=frames, seed=5, clearance=twin.ClearanceField(grid, corner, voxel),
+                       clearance_margin=margin)
+    guided = sampler.sample(text, seed=5, frames=frames, clearance=field, clearance_margin=margin, floor=False)
+    compare(ref, guided, 6)
+    after = np.array([field.sample(float(x), float(z))[0] for x, z in guided["trajectory"][:, [0, 2]]])
+    assert np.abs(guided["trajectory"] - plain["trajectory"]).max() > 0.05
+    assert after.min() > margin - 0.02, f"closest frame {after.min():.3f} m from the block"
+    off = sampler.sample(text, seed=5, frames=frames, clearance=field, clearance_margin=0.0)
+    np.testing.assert_array_equal(off["trajectory"], plain["trajectory"])  # margin 0: no guidance
+    with pytest.raises(ValueError, match="clearance margin"):
+        sampler.sample(text, seed=5, frames=frames, clearance=field, clearance_margin=-0.1)
+
+
+def test_clearance_margin_metadata(tmp_path):
+    """sampler.clearance_margin is read by both sides as the default margin; a negative one is refused."""
+    path = tmp_path / "margin.safetensors"
+    model = write(dict(SMALL, sampler=dict(SMALL["sampler"], clearance_margin=0.3)), path, 3)
+    s = ue.Sampler(str(path))
+    assert s.config["metadata"]["sampler.clearance_margin"] == "0.3" and model.settings["clearance_margin"] == 0.3
+    plain = s.sample("a person walks in a circle", seed=5, frames=70)
+    grid, corner, voxel = room_across(plain["trajectory"][:, [0, 2]])
+    field = ue.ClearanceField(grid, corner, voxel)
+    default = s.sample("a person walks in a circle", seed=5, frames=70, clearance=field)
+    explicit = s.sample("a person walks in a circle", seed=5, frames=70, clearance=field, clearance_margin=0.3)
+    np.testing.assert_array_equal(default["trajectory"], explicit["trajectory"])
+    assert np.abs(default["trajectory"] - plain["trajectory"]).max() > 0.05
+    bad = tmp_path / "bad.safetensors"
+    write(dict(SMALL, sampler=dict(SMALL["sampler"], clearance_margin=-1.0)), bad, 3)
+    with pytest.raises(ValueError, match="sampler.clearance_margin"):
+        ue.Sampler(str(bad))

@@ -256,6 +256,23 @@ def scene_samples(scene_bench):
                         scene=rooms[str(test["scene_name"][i])]["occupancy"]) for i in range(COND_PROMPTS)]
 
 
+def room_clearance(room):
+    return unihm_eval.ClearanceField(room["occupancy"], [float(v) for v in room["min"]], float(room["voxel_size"]))
+
+
+@pytest.fixture(scope="module")
+def guided_scene_samples(scene_samples, scene_bench):
+    """The same prompts with clearance guidance (the room placed, the file's margin): as the demo samples."""
+    s = scene_samples[0]
+    test, rooms = scene_bench["test"], scene_bench["scenes"]
+    out = []
+    for i in range(COND_PROMPTS):
+        room = rooms[str(test["scene_name"][i])]
+        out.append(s.sample(str(test["texts"][i][0]), seed=i, frames=int(test["lengths"][i]), scene=room["occupancy"],
+                            clearance=room_clearance(room)))
+    return out
+
+
 def colliding_frames(joints, room):
     """Fraction of frames with a joint in an occupied voxel (outside the grid counts as free)."""
     occ, lo, v = room["occupancy"], np.asarray(room["min"], np.float64), float(room["voxel_size"])
@@ -291,7 +308,28 @@ def test_scene_walks_avoid_the_furniture(scene_samples, scene_bench):
     assert np.median(travel) > 1.5
 
 
-def test_cli_samples_the_conditioned_checkpoints(cli, tmp_path, hoi_bench, scene_bench, hoi_samples, scene_samples):
+def test_clearance_guidance_keeps_walks_off_the_furniture(scene_samples, guided_scene_samples, scene_bench):
+    """With the room placed (clearance guidance, sampler.clearance_margin 0.45 m) the pelvis keeps the
+    margin and the walks collide in far fewer frames than without it (measured: 0.083 -> 0.000 of frames
+    on these 40 prompts, model/README.md item 17), while they still cross the room."""
+    s, plain = scene_samples
+    assert s.config["metadata"]["sampler.clearance_margin"] == "0.45"
+    test, rooms = scene_bench["test"], scene_bench["scenes"]
+    names = [str(n) for n in test["scene_name"]]
+    before = [colliding_frames(x["joints"], rooms[names[i]]) for i, x in enumerate(plain)]
+    after = [colliding_frames(x["joints"], rooms[names[i]]) for i, x in enumerate(guided_scene_samples)]
+    clear = [min(room_clearance(rooms[names[i]]).sample(float(p[0]), float(p[2]))[0] for p in x["root_trans"])
+             for i, x in enumerate(guided_scene_samples)]
+    travel = [float(np.linalg.norm(x["root_trans"][-1, [0, 2]] - x["root_trans"][0, [0, 2]])) for x in guided_scene_samples]
+    print({"colliding frames": (np.mean(before), np.mean(after)), "closest pelvis": np.min(clear),
+           "travel": np.median(travel)})
+    assert np.mean(after) < 0.25 * np.mean(before) and np.mean(after) < 0.02
+    assert np.percentile(clear, 5) > 0.45 - 0.05
+    assert np.median(travel) > 1.5
+
+
+def test_cli_samples_the_conditioned_checkpoints(cli, tmp_path, hoi_bench, scene_bench, hoi_samples, scene_samples,
+                                                 guided_scene_samples):
     """`unihm-eval sample --object mesh.obj` / `--scene grid.npy` load the checkpoints and write motion
     sets with the object trajectory / scene name; with --seed 0 the CLI draws the same surface points as
     training did (points_seed 0), so its first sample equals the Python sampler's."""
@@ -321,6 +359,16 @@ def test_cli_samples_the_conditioned_checkpoints(cli, tmp_path, hoi_bench, scene
     z = np.load(tmp_path / "sc.npz")
     assert str(z["scene_name"][0]) == room
     np.testing.assert_allclose(z["joints"][0], scene_samples[1][0]["joints"], atol=1e-5)
+    assert "no clearance guidance" in r.stderr  # an unknown grid shape without its sidecar: not placed
+    # with the sidecar the CLI places the room and guides the sample as the Python sampler does
+    rec = scene_bench["scenes"][room]
+    (tmp_path / f"{room}.json").write_text(json.dumps({"min": [float(v) for v in rec["min"]],
+                                                       "voxel_size": float(rec["voxel_size"])}))
+    r = subprocess.run([cli, "sample", "--weights", str(SCENE_WEIGHTS), "--texts", str(tmp_path / "scene.txt"),
+                        "--scene", str(tmp_path / f"{room}.npy"), "--seed", "0", "--out", str(tmp_path / "sc2.npz")],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "clearance" not in r.stderr, r.stderr
+    np.testing.assert_allclose(np.load(tmp_path / "sc2.npz")["joints"][0], guided_scene_samples[0]["joints"], atol=1e-5)
 
 
 # ------------------------------------------------------------------ motion statistics of every checkpoint

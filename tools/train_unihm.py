@@ -72,7 +72,10 @@ TASK_DEFAULTS = {
     # 2026-12-20 with --vae-from; the same command with --vae-from the committed file reproduces it
     "scene": {"out": str(ROOT / "model/weights/unihm_synthetic_scene.safetensors"), "train_motions": 7200,
               "test_motions": 128, "vae_epochs": 12, "epochs": 24, "entropy_weight": 0.15, "x0_weight": 6.0,
-              "input_noise": 0.05, "guidance": 2.5, "fk_weight": 0.0, "floor_weight": 0.0},
+              "input_noise": 0.05, "guidance": 2.5, "fk_weight": 0.0, "floor_weight": 0.0,
+              # chosen on the validation split (model/README.md item 17); the committed file got it by an
+              # amendment after training (tools/amend_unihm_metadata.py)
+              "clearance_margin": 0.45},
 }
 # Arguments the t2m checkpoint predates: kept out of its provenance so its file stays bit for bit.
 CONDITION_ARGS = ("task", "object_points", "object_dim", "scene_width", "scene_layers", "scene_latent")
@@ -154,6 +157,9 @@ def parse_args(argv=None):
     p.add_argument("--floor-height", type=float, default=0.0,
                    help="stored as sampler.floor_height (the embedded benchmarks' floor, y = 0): sampled frames whose "
                         "lowest joint is below it are lifted onto it (evaluator/unihm_sampling.hpp); nan: no floor")
+    p.add_argument("--clearance-margin", type=float, default=0.0,
+                   help="scene: stored as sampler.clearance_margin (metres; not used in training): the sampler keeps "
+                        "the root that far from the furniture when it is given the room's placement (model/sampler.hpp)")
     # hoi / scene condition encoders (small configurations of the paper's PointNet++ and voxel ViT)
     p.add_argument("--object-points", type=int, default=512, help="surface points per object (object.num_points)")
     p.add_argument("--object-dim", type=int, default=128, help="object latent (object.dim)")
@@ -791,6 +797,8 @@ def build_model(np, torch, twin, vae, data, args):
                "rest_joints": [float(x) for x in data.rest.reshape(-1)]}
     if math.isfinite(args.floor_height):
         sampler["floor_height"] = args.floor_height
+    if args.clearance_margin > 0:
+        sampler["clearance_margin"] = args.clearance_margin
     scene, obj = condition_encoders(args)
     return twin.UniHM(vae, text, "builtin", backbone, denoiser, scene=scene, obj=obj, sampler=sampler)
 
@@ -816,6 +824,7 @@ def condition_encoders(args):
 def provenance(args, record):
     """Training provenance for the weight file's metadata."""
     skip = ("build_dir", "out") + (CONDITION_ARGS if args.task == "t2m" else ())
+    skip += ("clearance_margin",) if args.clearance_margin == 0 else ()  # files from before it stay bit for bit
     settings = {k: v for k, v in vars(args).items() if k not in skip}
     part = {"t2m": "", "hoi": " human-object", "scene": " in-scene"}[args.task]
     meta = {"training.script": "tools/train_unihm.py", "training.seed": str(args.seed),

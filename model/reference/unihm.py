@@ -435,6 +435,40 @@ class Denoiser(nn.Module):
         rest = (self.rel_mask[6:] * anchor[6:] + out[:, 6:] * self.chunk_std[:, 6:]) + self.chunk_mean[:, 6:]
         return torch.cat([torch.stack([x, y, z], dim=-1), torch.stack(cont), rest], dim=-1)
 
+    def _heading_cs(self, anchor):
+        if anchor is None or self.trajectory != "heading_relative":
+            return torch.tensor(1.0), torch.tensor(0.0)
+        psi = heading_of(quaternion_from_rotvec(anchor[3:6]))
+        return torch.cos(psi), torch.sin(psi)
+
+    def root_xz(self, chunk, anchor=None):
+        """The root's world (x, z) (frames, 2) of a normalised chunk (anchor None: a waypoint chunk,
+        absolute); the linear part of chunk_to_world, for clearance guidance (model/denoiser.cpp)."""
+        if anchor is None or self.trajectory == "absolute":
+            return torch.stack([chunk[:, 0] * self.traj_std[0] + self.traj_mean[0],
+                                chunk[:, 2] * self.traj_std[2] + self.traj_mean[2]], dim=-1)
+        if self.trajectory != "heading_relative":
+            return torch.stack([(self.rel_mask[0] * anchor[0] + chunk[:, 0] * self.chunk_std[:, 0]) + self.chunk_mean[:, 0],
+                                (self.rel_mask[2] * anchor[2] + chunk[:, 2] * self.chunk_std[:, 2]) + self.chunk_mean[:, 2]],
+                               dim=-1)
+        c, s = self._heading_cs(anchor)
+        u0 = chunk[:, 0] * self.chunk_std[:, 0] + self.chunk_mean[:, 0]
+        u2 = chunk[:, 2] * self.chunk_std[:, 2] + self.chunk_mean[:, 2]
+        return torch.stack([anchor[0] + (c * u0 + s * u2), anchor[2] + (c * u2 - s * u0)], dim=-1)
+
+    def shift_root_xz(self, chunk, anchor, delta):
+        """chunk (frames, dof) moved so that root_xz moves by delta (frames, 2); a new tensor."""
+        out = chunk.clone()
+        if anchor is None or self.trajectory == "absolute":
+            out[:, 0] = chunk[:, 0] + delta[:, 0] / self.traj_std[0]
+            out[:, 2] = chunk[:, 2] + delta[:, 1] / self.traj_std[2]
+            return out
+        c, s = self._heading_cs(anchor)  # du = R(psi)^T dworld
+        du0, du2 = c * delta[:, 0] - s * delta[:, 1], s * delta[:, 0] + c * delta[:, 1]
+        out[:, 0] = chunk[:, 0] + du0 / self.chunk_std[:, 0]
+        out[:, 2] = chunk[:, 2] + du2 / self.chunk_std[:, 2]
+        return out
+
     def world_to_offsets(self, world, anchor):
         """World chunks (..., frames, dof) and their anchors (..., 1, dof) -> the parametrised values
         before the per-(frame, dof) normalisation (the statistics' input)."""
@@ -596,6 +630,51 @@ def _pointnet_from_tensors(tensors, meta, prefix="object."):
     return net.eval()
 
 
+class ClearanceField:
+    """A scene's signed floor-plan clearance (model/clearance_field.hpp): per (x, z) cell, metres from
+    its centre to the nearest occupied column's (free cells) or minus the distance to the nearest free
+    column (occupied ones); columns are occupied from the first layer whose centre is at or above
+    min_height. Distances by scipy's exact Euclidean distance transform."""
+
+    def __init__(self, grid, min_corner, voxel, min_height=0.05):
+        from scipy.ndimage import distance_transform_edt
+        grid = np.asarray(grid) != 0
+        first = max(0, int(math.ceil((float(np.float32(min_height)) - float(np.float32(min_corner[1]))) / float(np.float32(voxel)) - 0.5)))
+        occupied = grid[:, first:, :].any(axis=1)
+        self.usable = bool(occupied.any() and not occupied.all() and occupied.shape[0] > 1 and occupied.shape[1] > 1)
+        field = np.zeros(occupied.shape, np.float32)
+        if self.usable:
+            v = float(np.float32(voxel))
+            field = np.where(occupied, -distance_transform_edt(occupied) * v, distance_transform_edt(~occupied) * v)
+        self.values = torch.from_numpy(np.asarray(field, np.float32))
+        self.x0, self.z0 = torch.tensor(np.float32(min_corner[0])), torch.tensor(np.float32(min_corner[2]))
+        self.voxel = torch.tensor(np.float32(voxel))
+
+    def sample(self, xz):
+        """xz (N, 2) world -> d (N,), gradient (N, 2): bilinear between cell centres, clamped."""
+        nx, nz = self.values.shape
+        gx = torch.clamp((xz[:, 0] - self.x0) / self.voxel - 0.5, min=0.0, max=float(nx - 1))
+        gz = torch.clamp((xz[:, 1] - self.z0) / self.voxel - 0.5, min=0.0, max=float(nz - 1))
+        a = torch.clamp(torch.floor(gx).long(), max=nx - 2)
+        c = torch.clamp(torch.floor(gz).long(), max=nz - 2)
+        fx, fz = gx - a.float(), gz - c.float()
+        v = self.values
+        v00, v01, v10, v11 = v[a, c], v[a, c + 1], v[a + 1, c], v[a + 1, c + 1]
+        top, bottom = v00 * (1 - fz) + v01 * fz, v10 * (1 - fz) + v11 * fz
+        grad = torch.stack([(bottom - top) / self.voxel, ((v01 - v00) * (1 - fx) + (v11 - v10) * fx) / self.voxel], dim=-1)
+        return top * (1 - fx) + bottom * fx, grad
+
+    def push(self, margin, xz):
+        """(N, 2) moves bringing rows nearer than margin out to it along the gradient (one Newton step)."""
+        if not self.usable:
+            return torch.zeros_like(xz)
+        d, g = self.sample(xz)
+        norm = torch.sqrt(g[:, 0] * g[:, 0] + g[:, 1] * g[:, 1])
+        move = (d < margin) & (norm > 1e-6)
+        step = torch.where(move, (margin - d) / torch.where(move, norm, torch.ones_like(norm)), torch.zeros_like(d))
+        return torch.stack([step * g[:, 0], step * g[:, 1]], dim=-1)
+
+
 class UniHM(nn.Module):
     """All networks of one checkpoint. Build with from_config (random weights) or from_file."""
 
@@ -688,6 +767,8 @@ class UniHM(nn.Module):
             sampler["rest_joints"] = [float(x) for x in meta["sampler.rest_joints"].split(",")]
         if "sampler.floor_height" in meta:  # used by the evaluator's face only (joints are not computed here)
             sampler["floor_height"] = float(meta["sampler.floor_height"])
+        if "sampler.clearance_margin" in meta:
+            sampler["clearance_margin"] = float(meta["sampler.clearance_margin"])
         return cls(vae, text, kind, backbone, denoiser, scene, obj, sampler).eval()
 
     def export_tensors(self):
@@ -768,7 +849,7 @@ class UniHM(nn.Module):
     @torch.no_grad()
     def sample(self, text, frames=196, seed=0, sample_index=0, guidance=None, waypoints=None, object_points=None,
                scene=None, greedy=True, top_k=0, temperature=1.0, object_latent=None, scene_latent=None,
-               timing=None):
+               timing=None, clearance=None, clearance_margin=None):
         """One two-stage sample (eval mode). Returns numpy arrays: tokens (K,), waypoints (Wp, dof),
         trajectory (frames, dof), body_pose (frames, 63). `timing`: a dict that gets ms per stage."""
         import time
@@ -797,6 +878,15 @@ class UniHM(nn.Module):
         def guide(a):
             return a[0:1] if batch == 1 else a[1:2] + scale * (a[0:1] - a[1:2])
 
+        # clearance guidance: root x, z of the guided x0 moved out to the margin at every DDIM step
+        margin = float(np.float32(s.get("clearance_margin", 0.0) if clearance_margin is None else clearance_margin))
+        keep_clear = clearance is not None and clearance.usable and margin > 0
+
+        def clear(x0, anchor):
+            chunk = x0.reshape(fpt, dof)
+            delta = clearance.push(margin, dn.root_xz(chunk, anchor))
+            return dn.shift_root_xz(chunk, anchor, delta).reshape(1, -1)
+
         def run_backbone(x, state):
             t = clock()
             hidden, state["cache"] = bb(x, state["cache"], state["length"])
@@ -805,7 +895,7 @@ class UniHM(nn.Module):
             state["cme"], state["logits"] = bb.cme_head(last), bb.token_head(last)
             tm["backbone"] += clock() - t
 
-        def denoise(position, cme, prev=None):
+        def denoise(position, cme, prev=None, anchor=None):
             t = clock()
             key = stream_key(seed, sample_index, CHUNK_NOISE, position)
             x = torch.from_numpy(stream_gaussian(key, fpt * dof))[None]
@@ -817,6 +907,8 @@ class UniHM(nn.Module):
                 for block in dn.blocks:
                     h = block(h, c)
                 x0 = guide(dn.out_proj(dn.ln_out(h)))
+                if keep_clear:
+                    x0 = clear(x0, anchor)
                 x = float(sch.x0_coef[i]) * x0 + float(sch.xt_coef[i]) * x
             tm["denoiser"] += clock() - t
             return x.reshape(fpt, dof)
@@ -851,7 +943,7 @@ class UniHM(nn.Module):
         for k in range(n_tok):
             tokens.append(self._choose(guide(state["logits"])[0], greedy, top_k, temperature, seed, sample_index, k))
             cme = state["cme"] + bb.token_embedding.weight[tokens[-1]] if dn.token_condition else state["cme"]
-            chunk = denoise(n_way + k, cme, prev)
+            chunk = denoise(n_way + k, cme, prev, anchor if relative else None)
             prev = chunk.reshape(1, -1)  # the next chunk's context: this chunk's normalised x0
             if relative:  # world units, integrated from the previous chunk's last frame; fed back normalised
                 chunk = dn.chunk_to_world(chunk, anchor)
