@@ -18,7 +18,8 @@ Map of the module (help(unihm_eval.NAME) tells more about each name):
   physical   physical_metrics, foot_sliding, contact_ratio, penetration, collision_scene,
              collision_object, BodyModel, SdfGrid
   sampler    Sampler (the built-in UniHM model on the CPU; builtin_sampler_weights is its
-             text-to-motion checkpoint), sample_motion_set, LfqVae
+             text-to-motion checkpoint), sample_motion_set, ClearanceField (a placed room's
+             floor-plan clearance: clearance guidance), LfqVae
   reports    render_table, render_report, load_results, History (results over commits)
 
 One example per area:
