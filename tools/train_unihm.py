@@ -108,6 +108,9 @@ def parse_args(argv=None):
     p.add_argument("--entropy-weight", type=float, default=0.1)
     p.add_argument("--fk-weight", type=float, default=30.0,
                    help="VAE: weight of the joints' position error (m^2) by forward kinematics on the true root")
+    p.add_argument("--foot-slide-weight", type=float, default=0.0,
+                   help="weight of the squared error (m^2) of the ankles' and toes' per-frame displacement, FK of the "
+                        "reconstruction against FK of the input on the true root (0: off; model/README.md item 18)")
     p.add_argument("--floor-weight", type=float, default=1000.0,
                    help="VAE: weight of the squared depth (m) of reconstructed joints below the ground truth's floor")
     p.add_argument("--entropy-temperature", type=float, default=1.0,
@@ -335,6 +338,18 @@ def check_fk(np, torch, u, data):
         raise SystemExit(f"train_unihm: the torch FK differs from smpl_joints_from_axis_angle by {err:.2e} m")
 
 
+FEET = (7, 8, 10, 11)  # ankles and toes of the 22-joint skeleton
+
+
+def foot_slide_loss(torch, got, want, mask):
+    """--foot-slide-weight: mean squared error (m^2) of the feet's per-frame displacement, (B, L, 22, 3)
+    joints of the reconstruction and of the input on the same root; a foot the input keeps planted
+    must stay planted."""
+    step = lambda j: j[:, 1:, FEET] - j[:, :-1, FEET]  # noqa: E731
+    both = (mask[:, 1:] * mask[:, :-1])[..., None]  # (B, L - 1, 1, 1)
+    return (((step(got) - step(want)) ** 2).sum(-1, keepdim=True) * both).sum() / (both.sum() * len(FEET) + 1e-12)
+
+
 def train_vae(np, torch, lfq, data, args, rng, u=None):
     mult = tuple(int(m) for m in args.vae_multipliers.split(","))
     vae = lfq.LfqVae(input_dim=63, width=args.vae_width, multipliers=mult, res_blocks=args.vae_res_blocks,
@@ -349,7 +364,7 @@ def train_vae(np, torch, lfq, data, args, rng, u=None):
     steps_per_epoch = max(1, n * 80 // args.vae_batch_frames)  # ~ one 80-frame crop per motion and epoch
     total = steps_per_epoch * args.vae_epochs
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=args.vae_lr, total_steps=total, pct_start=0.1)
-    use_fk = args.fk_weight > 0 or args.floor_weight > 0
+    use_fk = args.fk_weight > 0 or args.floor_weight > 0 or args.foot_slide_weight > 0
     if use_fk:
         check_fk(np, torch, u, data)
         rests = [np.asarray(u.synthetic_rest_joints(float(s)), np.float32) for s in data.train["scale"]]
@@ -386,6 +401,8 @@ def train_vae(np, torch, lfq, data, args, rng, u=None):
                 fk_loss = (((got - want) ** 2).sum(-1) * mask).sum() / (mask.sum() * 22)
                 floor_loss = ((torch.relu(floor - got[..., 1]) ** 2) * mask).sum() / (mask.sum() * 22)
                 loss = loss + args.fk_weight * fk_loss + args.floor_weight * floor_loss
+                if args.foot_slide_weight > 0:
+                    loss = loss + args.foot_slide_weight * foot_slide_loss(torch, got, want, mask)
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(vae.parameters(), 1.0)
@@ -824,7 +841,8 @@ def condition_encoders(args):
 def provenance(args, record):
     """Training provenance for the weight file's metadata."""
     skip = ("build_dir", "out") + (CONDITION_ARGS if args.task == "t2m" else ())
-    skip += ("clearance_margin",) if args.clearance_margin == 0 else ()  # files from before it stay bit for bit
+    # arguments later than the committed files stay out of their provenance while off (bit for bit)
+    skip += tuple(k for k in ("clearance_margin", "foot_slide_weight") if getattr(args, k) == 0)
     settings = {k: v for k, v in vars(args).items() if k not in skip}
     part = {"t2m": "", "hoi": " human-object", "scene": " in-scene"}[args.task]
     meta = {"training.script": "tools/train_unihm.py", "training.seed": str(args.seed),
