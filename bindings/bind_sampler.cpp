@@ -51,7 +51,7 @@ struct Inputs {
   std::vector<SampleRequest> requests;
   SceneVoxels scene;
   bool has_scene = false;
-  std::optional<ClearanceField> clearance;  // with scene_min_corner
+  std::optional<ClearanceField> clearance;  // the caller's clearance=, copied so the requests can point into `in`
 };
 
 Inputs make_inputs(const py::object& texts, int frames, const py::object& waypoints, const py::object& object_points,
