@@ -52,13 +52,16 @@ std::string folder_arg(const py::object& value, const py::handle& ground_truth, 
 PhysicalOptions score_physical_options(const py::handle& ground_truth, const py::object& objects,
                                        const py::object& scenes, const std::string& body_model,
                                        float contact_threshold, bool chois_rotation, const std::string& sdf_grid,
-                                       const std::string& scene_out_of_bounds) {
+                                       const std::string& scene_out_of_bounds, int proxy_points) {
   PhysicalOptions p;
   p.objects_dir = folder_arg(objects, ground_truth, "objects");
   p.scenes_dir = folder_arg(scenes, ground_truth, "scenes");
   p.body_model = body_model;
   if (!(contact_threshold > 0.0f)) throw InputError("", "contact_threshold", "must be a positive distance in metres");
   p.contact_threshold = p.contact_ratio_threshold = contact_threshold;
+  if (proxy_points < 1 || proxy_points > 4096)
+    throw InputError("", "proxy_points", "must be between 1 and 4096 points per capsule");
+  p.proxy_points_per_capsule = proxy_points;
   p.chois_rotation_compat = chois_rotation;
   p.sdf_mode = parse_sdf_mode(sdf_grid, "sdf_grid");
   p.scene_out_of_bounds = parse_out_of_bounds(scene_out_of_bounds, "scene_out_of_bounds");
@@ -96,7 +99,7 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
                  const std::string& replay, const std::string& shard, const std::string& shard_out,
                  py::object shards, const py::object& objects, const py::object& scenes, const std::string& body_model,
                  float contact_threshold, bool chois_rotation, const std::string& sdf_grid,
-                 const std::string& scene_out_of_bounds, bool physical, const std::string& units,
+                 const std::string& scene_out_of_bounds, int proxy_points, bool physical, const std::string& units,
                  const std::string& up, bool resample, bool plausibility_check) {
   SetChecks checks{SetConversion{units, up, 0.0}, plausibility_check, resample, {}};
   MotionSet gt = as_motion_set(ground_truth, "<ground_truth>");
@@ -145,7 +148,7 @@ py::object score(const py::handle& ground_truth, const py::list& generated, py::
   std::optional<PhysicalOptions> phys;
   if (any_physical)
     phys = score_physical_options(ground_truth, objects, scenes, body_model, contact_threshold, chois_rotation, sdf_grid,
-                                  scene_out_of_bounds);
+                                  scene_out_of_bounds, proxy_points);
   // The call's arguments as "name=value" (sets by path, or "<dict>"), recorded in the results.
   std::vector<std::string> call = {"unihm_eval.score", "ground_truth=" + run.ground_truth_file,
                                          "features=" + features, "replications=" + std::to_string(replications),
@@ -218,7 +221,8 @@ void bind_protocol(py::module_& m) {
         py::arg("glove_vectors") = "", py::arg("glove_words") = "", py::arg("replay") = "", py::arg("shard") = "", py::arg("shard_out") = "",
         py::arg("shards") = py::none(), py::arg("objects") = py::none(), py::arg("scenes") = py::none(),
         py::arg("body_model") = "", py::arg("contact_threshold") = 0.05f, py::arg("chois_rotation") = false,
-        py::arg("sdf_grid") = "exact", py::arg("scene_out_of_bounds") = "free", py::arg("physical") = true,
+        py::arg("sdf_grid") = "exact", py::arg("scene_out_of_bounds") = "free", py::arg("proxy_points") = 64,
+        py::arg("physical") = true,
         py::arg("units") = "", py::arg("up") = "y", py::arg("resample") = false, py::arg("plausibility_check") = true,
         R"doc(Runs the replication protocol, as `unihm-eval score` does, and returns the results dict
 (the results JSON). ground_truth and each entry of generated are motion set paths or dicts (as
@@ -228,8 +232,9 @@ layouts are converted once); the arrays are never written, conversions below wor
 Physical metrics, as the CLI: when a set names objects or scenes (and physical=True), contact,
 penetration, collision and foot sliding rows are added; meshes from `objects` (default objects/ beside a
 ground-truth path), grids from `scenes` (default scenes/); body_model, contact_threshold (m),
-chois_rotation, sdf_grid ('exact' | 'chois256') and scene_out_of_bounds ('free' | 'occupied') are the
-CLI's --body-model, --contact-threshold, --chois-rotation, --sdf-grid and --scene-out-of-bounds. Shards
+chois_rotation, sdf_grid ('exact' | 'chois256'), scene_out_of_bounds ('free' | 'occupied') and
+proxy_points (per capsule of the proxy body; the demo's tables use 8) are the CLI's --body-model,
+--contact-threshold, --chois-rotation, --sdf-grid, --scene-out-of-bounds and --proxy-points. Shards
 (shard=/shard_out=, then shards=) carry them.
 Before scoring, as the CLI: every set is converted by units ('mm' | 'cm' | 'm': what the joints are in),
 up ('y' | 'z') and resample (to the ground truth's fps), then checked for plausibility (unit, up axis,

@@ -198,7 +198,9 @@ void add_demo_command(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--hoi-noise-cm", o->physical.noise_cm, "joint noise of the GT + noise rows of Tables II/III (cm)")
       ->capture_default_str();
-  cmd->add_option("--proxy-points", o->physical.proxy_points, "proxy body points per capsule (physical metrics)")
+  cmd->add_option("--proxy-points", o->physical.proxy_points,
+                  "proxy body points per capsule (physical metrics; `score` defaults to 64, so `score "
+                  "--proxy-points 8` on the exported sets reproduces these tables)")
       ->capture_default_str();
   cmd->callback([o, &action] { action = [o] { return run_demo(*o); }; });
 }

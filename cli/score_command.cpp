@@ -201,6 +201,9 @@ PhysicalOptions physical_options(const ScoreOptions& o) {
   p.body_model = o.body_model;
   if (!(o.contact_threshold > 0.0f)) throw InputError("", "--contact-threshold", "must be a positive distance in metres");
   p.contact_threshold = p.contact_ratio_threshold = o.contact_threshold;
+  if (o.proxy_points < 1 || o.proxy_points > 4096)
+    throw InputError("", "--proxy-points", "must be between 1 and 4096 points per capsule");
+  p.proxy_points_per_capsule = o.proxy_points;
   p.chois_rotation_compat = o.chois_rotation;
   p.sdf_mode = parse_sdf_mode(o.sdf_grid, "--sdf-grid");
   p.scene_out_of_bounds = parse_out_of_bounds(o.scene_out_of_bounds, "--scene-out-of-bounds");
@@ -217,6 +220,10 @@ void add_physical_options(CLI::App* cmd, ScoreOptions& o) {
                   "SMPL/SMPL-X .npz: body points by skinning root_trans/root_orient/body_pose (default: the "
                   "'vertices' key, else a capsule proxy body over the 22 joints)");
   cmd->add_option("--contact-threshold", o.contact_threshold, "contact distance in metres (CHOIS and UniHM: 0.05)")
+      ->capture_default_str();
+  cmd->add_option("--proxy-points", o.proxy_points,
+                  "points per capsule of the proxy body (no --body-model and no 'vertices'); `demo` scores its "
+                  "tables with 8, so `score --proxy-points 8` reproduces them from `demo --export` sets")
       ->capture_default_str();
   cmd->add_flag("--chois-rotation", o.chois_rotation,
                 "map body points into the object frame with R (p - t) as CHOIS's code does, to reproduce published "

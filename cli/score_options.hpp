@@ -26,6 +26,7 @@ struct ScoreOptions {
   // Physical metrics (score only): folders default to objects/ and scenes/ beside --gt.
   std::string objects_dir, scenes_dir, body_model, sdf_grid = "exact", scene_out_of_bounds = "free";
   float contact_threshold = 0.05f;
+  int proxy_points = 64;  // per capsule of the proxy body (the demo's tables use 8)
   bool chois_rotation = false, no_physical = false;
 };
 

@@ -104,7 +104,7 @@ def test_unknown_object_name_is_exit_2(cli, sets, tmp_path):
 def test_help_teaches_physical_flags(cli):
     r = run(cli, "score", "--help")
     for flag in ("--objects", "--scenes", "--body-model", "--contact-threshold", "--chois-rotation", "--sdf-grid",
-                 "--scene-out-of-bounds", "--no-physical"):
+                 "--scene-out-of-bounds", "--no-physical", "--proxy-points"):
         assert flag in r.stdout
 
 
@@ -169,3 +169,34 @@ def test_python_score_has_the_physical_metrics(cli, sets, tmp_path):
         unihm_eval.score(str(gt), [str(g)], sdf_grid="coarse", **kw)
     with pytest.raises(ValueError, match="no_such"):
         unihm_eval.score(str(gt), [str(g)], objects=tmp_path / "no_such", **kw)
+
+
+def test_proxy_points_reproduce_the_demo_table(cli, tmp_path):
+    """`score --proxy-points 8` on `demo --export` sets gives the demo's own physical columns (the demo's
+    proxy body has 8 points per capsule, score's default 64); the Python keyword is the same; a bad count
+    is exit 2 naming the flag."""
+    import unihm_eval
+    d = tmp_path / "sets"
+    r = run(cli, "demo", "--quiet", "--no-scene", "--export", str(d), "--out", str(tmp_path / "demo.json"),
+            "--train", "40", "--test", "40", "--hoi-train", "30", "--hoi-test", "40", "--replications", "3",
+            "--noise-cm", "1", "--mm-prompts", "4", "--mm-repeats", "11", "--unihm", "", "--unihm-hoi", "",
+            "--hoi-features", "kinetic", "--features", "kinetic")
+    assert r.returncode == 0, r.stderr
+    demo = metrics_of(json.loads((tmp_path / "demo_hoi.json").read_text()))
+    gt, gen = d / "hoi/test.npz", d / "hoi/object_into_body.npz"
+    got = {}
+    for n in (8, 64):
+        out = tmp_path / f"p{n}.json"
+        assert score(cli, gt, [gen], out, "--proxy-points", str(n)).returncode == 0
+        got[n] = metrics_of(json.loads(out.read_text()))["object_into_body"]
+    want = demo["object 12 cm into the body"]
+    for k in ("collision_object", "contact_ratio", "contact_chois", "penetration", "foot_sliding"):
+        assert got[8][k]["values"] == pytest.approx(want[k]["values"], rel=1e-12, abs=1e-15), k
+    assert got[64]["collision_object"]["values"] != got[8]["collision_object"]["values"]
+    py8 = unihm_eval.score(str(gt), [str(gen)], features="kinetic", replications=3, proxy_points=8)
+    assert physical_of(py8)[1] == physical_of(json.loads((tmp_path / "p8.json").read_text()))[1]
+    bad = run(cli, "score", "--gt", str(gt), "--gen", str(gen), "--features", "kinetic", "--proxy-points", "0",
+              "--out", str(tmp_path / "bad.json"))
+    assert bad.returncode == 2 and "--proxy-points" in bad.stderr and not (tmp_path / "bad.json").exists()
+    with pytest.raises(ValueError, match="proxy_points"):
+        unihm_eval.score(str(gt), [str(gen)], features="kinetic", replications=3, proxy_points=0)
