@@ -196,11 +196,26 @@ py::dict config_dict(const Sampler& s) {
   return c;
 }
 
+// A scene grid alone carries no placement, so the checkpoint's clearance guidance cannot run: say so
+// rather than sample unguided in silence (the CLI warns the same way when a grid has no sidecar).
+void warn_if_unguided(const Sampler& s, const py::object& scene, const ClearanceField* clearance,
+                      std::optional<float> clearance_margin) {
+  if (scene.is_none() || clearance != nullptr) return;
+  if (!(clearance_margin.value_or(s.model().settings.clearance_margin) > 0)) return;
+  if (PyErr_WarnEx(PyExc_UserWarning,
+                   "no clearance guidance: the scene grid has no placement; pass clearance=unihm_eval.ClearanceField("
+                   "grid, min_corner, voxel_size) to keep the root off the furniture, or clearance_margin=0 to "
+                   "sample without it",
+                   1) != 0)
+    throw py::error_already_set();  // warnings turned into errors
+}
+
 py::dict sample_motion_set_impl(const Sampler& s, const py::object& texts, std::uint64_t seed, int frames,
                                 std::optional<float> guidance, const py::object& waypoints,
                                 const py::object& object_points, const py::object& scene, bool greedy, int top_k,
                                 float temperature, const std::string& object_name, const std::string& scene_name,
                                 bool floor, const ClearanceField* clearance, std::optional<float> clearance_margin) {
+  warn_if_unguided(s, scene, clearance, clearance_margin);
   Inputs in = make_inputs(texts, frames, waypoints, object_points, scene, clearance);
   const SampleOptions opt = make_options(seed, guidance, greedy, top_k, temperature, clearance_margin);
   SampledSetInfo info;
@@ -292,6 +307,7 @@ void bind_sampler(py::module_& m) {
              const py::object& waypoints, const py::object& object_points, const py::object& scene, bool greedy,
              int top_k, float temperature, bool floor, const ClearanceField* clearance,
              std::optional<float> clearance_margin) {
+            warn_if_unguided(s, scene, clearance, clearance_margin);
             Inputs in = make_inputs(texts, frames, waypoints, object_points, scene, clearance);
             const std::vector<SampleResult> res =
                 run(s, in, make_options(seed, guidance, greedy, top_k, temperature, clearance_margin), floor);

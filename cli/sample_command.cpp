@@ -121,6 +121,8 @@ int run_sample(const SampleCliOptions& o) {
   if (o.greedy && (o.top_k_given || o.temperature))
     throw InputError("", "--greedy", "conflicts with --top-k / --temperature (those select seeded sampling)");
   if (o.threads < 0) throw InputError("", "--threads", "must be >= 0 (0 = all cores)");
+  if (o.clearance_margin && o.scene.empty())  // a margin with no room would be silently unused
+    throw InputError("", "--clearance-margin", "needs --scene (the room whose furniture the root keeps clear of)");
   if (o.threads > 0) omp_set_num_threads(o.threads);
   check_output_folder(o.out);
   const auto t0 = std::chrono::steady_clock::now();

@@ -99,7 +99,7 @@ def test_sample_with_object_scene_and_waypoints(cli, files, tmp_path):
 
 
 @pytest.mark.parametrize("problem", ["weights", "truncated_weights", "empty_prompts", "long_prompt", "waypoints",
-                                     "missing_object", "object_without_encoder"])
+                                     "missing_object", "object_without_encoder", "margin_without_scene"])
 def test_bad_inputs_exit_2_naming_file_and_problem(cli, files, tmp_path, problem):
     weights, prompts = files / "small.safetensors", files / "prompts.txt"
     extra, expect = [], []
@@ -134,6 +134,9 @@ def test_bad_inputs_exit_2_naming_file_and_problem(cli, files, tmp_path, problem
         mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
         extra = ["--object", mesh]
         expect = ["no object encoder"]
+    elif problem == "margin_without_scene":  # the margin would have no room to keep clear of
+        extra = ["--clearance-margin", 0.3]
+        expect = ["--clearance-margin", "needs --scene"]
     out = tmp_path / "gen.npz"
     r = run(cli, "sample", "--weights", weights, "--texts", prompts, "--out", out, "--frames", 196, *extra)
     assert r.returncode == 2, (r.returncode, r.stderr)

@@ -252,8 +252,23 @@ def scene_samples(scene_bench):
     s = unihm_eval.Sampler(SCENE_WEIGHTS)
     test = scene_bench["test"]
     rooms = scene_bench["scenes"]
-    return s, [s.sample(str(test["texts"][i][0]), seed=i, frames=int(test["lengths"][i]),
+    # the grid alone has no placement, so the file's clearance guidance cannot run: the sampler says so
+    with pytest.warns(UserWarning, match="no clearance guidance"):
+        out = [s.sample(str(test["texts"][i][0]), seed=i, frames=int(test["lengths"][i]),
                         scene=rooms[str(test["scene_name"][i])]["occupancy"]) for i in range(COND_PROMPTS)]
+    return s, out
+
+
+def test_scene_sample_without_guidance_on_request_is_silent(scene_samples, scene_bench):
+    """clearance_margin=0 turns the guidance off knowingly: no warning, and the same sample as the unguided one."""
+    import warnings
+    s, unguided = scene_samples
+    test, rooms = scene_bench["test"], scene_bench["scenes"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        x = s.sample(str(test["texts"][0][0]), seed=0, frames=int(test["lengths"][0]),
+                     scene=rooms[str(test["scene_name"][0])]["occupancy"], clearance_margin=0)
+    np.testing.assert_array_equal(x["joints"], unguided[0]["joints"])
 
 
 def room_clearance(room):
