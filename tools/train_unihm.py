@@ -153,6 +153,10 @@ def parse_args(argv=None):
     p.add_argument("--obstacle-weight", type=float, default=0.0,
                    help="scene: weight of the squared depth (m^2) of the denoiser's predicted root positions "
                         "inside a margin around the room's furniture (ObstacleTerm; 0: off)")
+    p.add_argument("--snapshot-epochs", default="",
+                   help="comma-separated phase-2 epochs after which the model is also written to "
+                        "<out stem>_epoch<E>.safetensors, for curves of the sampled metrics per epoch "
+                        "(tools/snapshot_curves.py); does not change the final file")
     p.add_argument("--text-dropout", type=float, default=0.1)
     p.add_argument("--guidance", type=float, default=1.0,
                    help="stored as sampler.guidance_scale (not used in training; chosen per task on a validation "
@@ -171,7 +175,15 @@ def parse_args(argv=None):
     p.add_argument("--scene-latent", type=int, default=64)
     task = p.parse_known_args(argv)[0].task
     p.set_defaults(**TASK_DEFAULTS[task])
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    try:
+        args.snapshots = sorted({int(e) for e in args.snapshot_epochs.split(",") if e.strip()})
+    except ValueError:
+        p.error(f"--snapshot-epochs {args.snapshot_epochs!r}: not comma-separated epoch numbers")
+    bad = [e for e in args.snapshots if not 1 <= e <= args.epochs]
+    if bad:
+        p.error(f"--snapshot-epochs {bad} outside 1..{args.epochs} (--epochs)")
+    return args
 
 
 # ------------------------------------------------------------------------------------------- speed
@@ -613,15 +625,47 @@ class ActiveHead:
         self.bb.token_head = head
         return self
 
-    def __exit__(self, *exc):
+    def full_head(self):
+        """The full head as __exit__ leaves it, built from the trained rows (the training head unchanged)."""
+        import copy
         torch, head = self.torch, self.bb.token_head
+        full = copy.deepcopy(self.full)  # not a new Linear: its initialisation would draw from torch's stream
         with torch.no_grad():
-            self.full.weight.zero_()
-            self.full.bias.fill_(-1e4)
-            self.full.weight[self.codes] = head.weight
-            self.full.bias[self.codes] = head.bias
+            full.weight.zero_()
+            full.bias.fill_(-1e4)
+            full.weight[self.codes] = head.weight
+            full.bias[self.codes] = head.bias
+        return full
+
+    def __exit__(self, *exc):
+        full = self.full_head()
+        with self.torch.no_grad():
+            self.full.weight.copy_(full.weight)
+            self.full.bias.copy_(full.bias)
         self.bb.token_head = self.full
-        self.remap = torch.arange(self.bb.codes)  # the full head's classes are the codes
+        self.remap = self.torch.arange(self.bb.codes)  # the full head's classes are the codes
+
+
+def snapshot_writer(np, model, head, args):
+    """after_epoch callback of --snapshot-epochs: exports the model as it stands, with the full token head
+    swapped in for the write only (no random draw, no parameter changed, so the run goes on as without)."""
+    epochs = set(args.snapshots)
+    if not epochs:
+        return None
+    out = pathlib.Path(args.out)
+    stem = out.name.split(".")[0]
+
+    def write(epoch):
+        if epoch not in epochs:
+            return
+        training, saved_meta = model.backbone.token_head, dict(model.extra_meta)
+        model.backbone.token_head = head.full_head()
+        model.extra_meta.update(provenance(args, {"snapshot_epoch": epoch}))
+        try:
+            export(np, model, argparse.Namespace(**{**vars(args), "out": str(out.with_name(f"{stem}_epoch{epoch}.safetensors"))}))
+        finally:
+            model.backbone.token_head, model.extra_meta = training, saved_meta
+    return write
 
 
 class ObstacleTerm:
@@ -715,7 +759,7 @@ def np_unique(tokens):
     return np.unique(np.concatenate(tokens)).astype(np.int64)
 
 
-def train_sequences(np, torch, F, model, seqs, args, rng, remap, conditions=None, obstacles=None):
+def train_sequences(np, torch, F, model, seqs, args, rng, remap, conditions=None, obstacles=None, after_epoch=None):
     params = [p for m in (model.text, model.backbone, model.denoiser) for p in m.parameters()]
     if conditions is not None:  # the encoder stays in eval mode (PointNet++'s BatchNorm: a fixed affine map)
         params += list(conditions.encoder().parameters())
@@ -745,6 +789,8 @@ def train_sequences(np, torch, F, model, seqs, args, rng, remap, conditions=None
         extra = f" obstacle {m[3] * 1e4:.3f} cm2" if obstacles is not None else ""
         print(f"epoch {epoch + 1}/{args.epochs} token_ce {m[0]:.3f} x0_mse {m[1]:.4f} token_acc {m[2]:.3f}{extra} "
               f"({time.time() - t0:.0f} s)", flush=True)
+        if after_epoch is not None:
+            after_epoch(epoch + 1)
     for m in (model.text, model.backbone, model.denoiser):
         m.eval()
     return time.time() - t0
@@ -840,7 +886,7 @@ def condition_encoders(args):
 
 def provenance(args, record):
     """Training provenance for the weight file's metadata."""
-    skip = ("build_dir", "out") + (CONDITION_ARGS if args.task == "t2m" else ())
+    skip = ("build_dir", "out", "snapshot_epochs", "snapshots") + (CONDITION_ARGS if args.task == "t2m" else ())
     # arguments later than the committed files stay out of their provenance while off (bit for bit)
     skip += tuple(k for k in ("clearance_margin", "foot_slide_weight") if getattr(args, k) == 0)
     settings = {k: v for k, v in vars(args).items() if k not in skip}
@@ -971,7 +1017,8 @@ def train_both(np, torch, F, u, lfq, data, args, rng):
             raise SystemExit("train_unihm: --obstacle-weight needs --task scene and --trajectory chunk_relative")
         obstacles = ObstacleTerm(np, torch, data)
     with ActiveHead(torch, model.backbone, train_tok) as head:
-        seq_time = train_sequences(np, torch, F, model, train_seq, args, rng, head.remap, conditions, obstacles)
+        seq_time = train_sequences(np, torch, F, model, train_seq, args, rng, head.remap, conditions, obstacles,
+                                   snapshot_writer(np, model, head, args))
 
     # for the record: teacher-forced scores of 512 training motions and the held-out test split
     known = torch.full((vae.num_codes,), -1, dtype=torch.long)
